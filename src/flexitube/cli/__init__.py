@@ -1,0 +1,57 @@
+"""Command-line interface (``flexitube``), built with Typer.
+
+Each command group lives in its own module and is registered here. Errors in user input
+(click usage errors and :class:`flexitube.errors.ParameterError`) are reported as one line on
+stderr with exit code 2, never as a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import typer
+
+app = typer.Typer(
+    name="flexitube",
+    help="Dynamics and stability of flexible tubes conveying fluid.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+def _register() -> None:
+    from flexitube.cli import stability
+
+    app.add_typer(stability.app, name="stability")
+
+
+_register()
+
+
+def run(argv: list[str] | None = None) -> int:
+    """Run the CLI on ``argv`` (default: ``sys.argv[1:]``) and return the exit code."""
+    from flexitube.errors import ParameterError
+
+    command = typer.main.get_command(app)
+    try:
+        rv = command.main(args=argv, prog_name="flexitube", standalone_mode=False)
+    except ParameterError as exc:
+        print(f"flexitube: error: {exc}", file=sys.stderr)
+        return 2
+    except typer.Exit as exc:
+        return exc.exit_code
+    except typer.Abort:
+        print("flexitube: aborted", file=sys.stderr)
+        return 1
+    except typer.TyperException as exc:  # usage errors: bad option, bad value (exit code 2)
+        message = " ".join(exc.format_message().split())
+        if message:  # an empty message means help was shown (no arguments)
+            print(f"flexitube: error: {message}", file=sys.stderr)
+        return exc.exit_code
+    return rv if isinstance(rv, int) else 0
+
+
+def main() -> None:
+    """Entry point of the ``flexitube`` console script."""
+    sys.exit(run())
