@@ -1,0 +1,203 @@
+"""Finite-length linear stability of the geometrically exact tube (shear, stretch, rotary
+inertia, base pressure, prestress, cross-section law).
+
+The linear field equations about the straight base state come from autodiff of the model's
+Lagrangian density (:mod:`flexitube.stability.linearisation`). They are discretised by
+Chebyshev collocation on s ∈ [0, L] (nodes of :mod:`flexitube.stability.chebyshev`), each
+block of coupled fields separately, with boundary conditions by row replacement
+(docs/theory/geometric.md §4):
+
+* clamped: r = 0, ϑ = 0;  pinned: r = 0, ϑ₁ = 0, spatial moment m₂ = m₃ = 0;
+  free: spatial force and moment perturbations n = m = 0 (the base axial force is carried as
+  a dead end load). Natural conditions are the linearisation, by autodiff, of the nonlinear
+  n = Λ(∂F/∂Γ + μ∂(A|Γ|)/∂Γ), m = Λ(∂F/∂Ω + μ∂(A|Γ|)/∂Ω).
+* fluid: prescribed inflow flux at s = 0 (ψ_t(0, t) given, so Ψ(0) = 0) and outlet pressure
+  at s = L (μ(L) = −p₀, so the perturbation vanishes) -- the open system of model.md §2.8.
+
+Eigenvalues are returned in Païdoussis' convention: perturbations ∝ exp(iωt), **stable ⇔
+Im ω > 0**, ω in rad/s (dimensionless when the tube is built by
+:func:`flexitube.stability.groups.dimensionless_tube`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from flexitube.errors import ParameterError, check_range
+from flexitube.model.tube import Tube
+from flexitube.stability import chebyshev
+from flexitube.stability.dispersion import BLOCK_NAMES
+from flexitube.stability.linearisation import MU, PSI, BaseState, LinearOperator, linear_operator
+from flexitube.stability.pencil import polyeig
+
+END_TYPES = ("clamped", "pinned", "free")
+BOUNDARY_CONDITIONS = ("clamped-free", "pinned-pinned", "clamped-clamped", "clamped-pinned")
+
+# Conditions at one end: kinematic fields set to zero, and natural conditions given as indices
+# c of the spatial (n1, n2, n3, m1, m2, m3) perturbation; condition c replaces the equation
+# of field c (r_c for forces, ϑ_{c-3} for moments), which is where its row lives.
+_KINEMATIC = {"clamped": (0, 1, 2, 3, 4, 5), "pinned": (0, 1, 2, 3), "free": ()}
+_NATURAL = {"clamped": (), "pinned": (4, 5), "free": (0, 1, 2, 3, 4, 5)}
+
+
+def parse_bc(bc: str) -> tuple[str, str]:
+    """'clamped-free' → ('clamped', 'free'); ParameterError for anything else."""
+    if bc not in BOUNDARY_CONDITIONS:
+        raise ParameterError("bc", f"must be one of {', '.join(BOUNDARY_CONDITIONS)}", bc)
+    left, right = bc.split("-")
+    return left, right
+
+
+@dataclasses.dataclass(frozen=True)
+class FiniteSpectrum:
+    """Eigenvalues and modes of a finite tube, one block.
+
+    * ``omega`` -- complex ω (rad/s), exp(iωt), stable ⇔ Im ω > 0, sorted by |ω|.
+    * ``modes`` -- (n_fields, N+1, n_modes) complex mode shapes at the nodes ``s`` (m),
+      fields in the order ``fields`` (names of :data:`flexitube.stability.linearisation.FIELDS`).
+    """
+
+    block: str
+    fields: tuple[str, ...]
+    s: np.ndarray
+    omega: np.ndarray
+    modes: np.ndarray | None
+
+
+def _assemble(op: LinearOperator, fields, length: float, n: int, left: str, right: str):
+    """Collocation matrices (P0, P1, P2) of one block with boundary rows replaced."""
+    nf, m = len(fields), n + 1
+    D1, D2 = chebyshev.diff_matrices(n, 2)
+    D1, D2 = D1 / length, D2 / length**2
+    eye = np.eye(m)
+    P0 = np.zeros((nf * m, nf * m))
+    P1 = np.zeros_like(P0)
+    P2 = np.zeros_like(P0)
+    for a, i in enumerate(fields):
+        for b, j in enumerate(fields):
+            rows, cols = slice(a * m, (a + 1) * m), slice(b * m, (b + 1) * m)
+            P0[rows, cols] = op.K0[i, j] * eye + op.K1[i, j] * D1 + op.K2[i, j] * D2
+            P1[rows, cols] = op.C0[i, j] * eye + op.C1[i, j] * D1
+            P2[rows, cols] = op.M0[i, j] * eye
+    local = {f: a for a, f in enumerate(fields)}
+
+    def replace(row, p0_row):
+        P0[row] = p0_row
+        P1[row] = 0.0
+        P2[row] = 0.0
+
+    for end, node in ((left, 0), (right, n)):
+        for f in _KINEMATIC[end]:
+            if f in local:
+                r = np.zeros(nf * m)
+                r[local[f] * m + node] = 1.0
+                replace(local[f] * m + node, r)
+        for c in _NATURAL[end]:
+            if c in local:
+                r = np.zeros(nf * m)
+                for b, j in enumerate(fields):
+                    r[b * m : (b + 1) * m] = op.bc_value[c, j] * eye[node] + op.bc_slope[c, j] * D1[node]
+                replace(local[c] * m + node, r)
+    if PSI in local and MU in local:
+        # inflow flux prescribed: Ψ(0) = 0 replaces the constraint row at the inlet;
+        # outlet pressure prescribed: μ(L) perturbation = 0 replaces the fluid row there.
+        r = np.zeros(nf * m)
+        r[local[PSI] * m] = 1.0
+        replace(local[MU] * m, r)
+        r = np.zeros(nf * m)
+        r[local[MU] * m + n] = 1.0
+        replace(local[PSI] * m + n, r)
+    # Equilibrate rows: stiff shear/axial terms (σ → ∞ in the classical limit) would otherwise
+    # dominate the norm of the pencil and the QZ backward error (eigenvalues are invariant).
+    w = np.maximum(np.max(np.abs(P0), axis=1), np.max(np.abs(P2), axis=1))
+    w = 1.0 / np.where(w > 0, w, 1.0)
+    return P0 * w[:, None], P1 * w[:, None], P2 * w[:, None]
+
+
+def _blocks_needed(op: LinearOperator, blocks) -> list[tuple[int, ...]]:
+    found = {BLOCK_NAMES.get(f, str(f)): f for f in op.blocks()}
+    if blocks is None:
+        blocks = ["transverse", "longitudinal", "torsion"]
+        # the second transverse plane only differs for an anisotropic section
+        if not np.allclose(_plane_coefficients(op, found["transverse"]),
+                           _plane_coefficients(op, found["transverse-2"])):
+            blocks.append("transverse-2")
+    out = []
+    for b in blocks:
+        if b not in found:
+            raise ParameterError("block", f"must be one of {sorted(found)}", b)
+        out.append(found[b])
+    return out
+
+
+def _plane_coefficients(op: LinearOperator, fields):
+    idx = np.ix_(fields, fields)
+    return np.abs(np.stack([a[idx] for a in (op.K0, op.K1, op.K2, op.C0, op.C1, op.M0)]))
+
+
+def finite_spectrum(tube: Tube, length: float, base: BaseState, bc: str = "clamped-free",
+                    *, resolution: int = 40, block: str = "transverse",
+                    modes: bool = False) -> FiniteSpectrum:
+    """Eigenvalues (and mode shapes) of one block of a finite tube (docs/theory/geometric.md §4).
+
+    ``tube`` SI properties, ``length`` L (m), ``base`` base state (SI), ``bc`` one of
+    :data:`BOUNDARY_CONDITIONS`, ``resolution`` Chebyshev degree N, ``block`` as in
+    :func:`flexitube.stability.dispersion.dispersion`. Eigenvalues with |ω| beyond what the
+    grid resolves are kept; use :func:`physical_omega` for a filtered, converged set.
+    """
+    length = check_range("length", length, 0.0, None, lo_open=True)
+    left, right = parse_bc(bc)
+    op = linear_operator(tube, base)
+    (fields,) = _blocks_needed(op, [block])
+    P0, P1, P2 = _assemble(op, fields, length, int(resolution), left, right)
+    out = polyeig(P0, P1, P2, vectors=modes)
+    lam, vec = out if modes else (out, None)
+    omega = -1j * lam  # exp(λt) = exp(iωt)
+    order = np.argsort(np.abs(omega))
+    from flexitube.stability.linearisation import FIELDS
+
+    shapes = None
+    if vec is not None:
+        shapes = vec[:, order].reshape(len(fields), resolution + 1, -1)
+    return FiniteSpectrum(
+        block=block,
+        fields=tuple(FIELDS[f] for f in fields),
+        s=length * chebyshev.nodes(int(resolution)),
+        omega=omega[order],
+        modes=shapes,
+    )
+
+
+def physical_omega(tube: Tube, length: float, base: BaseState, bc: str = "clamped-free", *,
+                   resolution: int = 40, blocks=None, n_modes: int = 8,
+                   rtol: float = 1e-6) -> np.ndarray:
+    """The lowest converged eigenvalues ω (rad/s, exp(iωt), stable ⇔ Im ω > 0) of all blocks.
+
+    For each block, of the eigenvalues at resolution N (sorted by |ω|) the first ``n_modes``
+    that reappear at resolution N + N/2 within ``rtol`` × max(|ω|, |ω₁|) are kept (ω₁ the
+    block's lowest eigenvalue): spurious collocation modes do not converge and are dropped.
+    ``blocks`` defaults to transverse, longitudinal and torsion (plus the second transverse
+    plane when the section is anisotropic); a block without inertia has no eigenvalue.
+    """
+    left, right = parse_bc(bc)
+    length = check_range("length", length, 0.0, None, lo_open=True)
+    op = linear_operator(tube, base)
+    out = []
+    n1, n2 = int(resolution), int(resolution) + int(resolution) // 2
+    for fields in _blocks_needed(op, blocks):
+        w1 = -1j * polyeig(*_assemble(op, fields, length, n1, left, right))
+        if len(w1) == 0:
+            continue
+        w2 = -1j * polyeig(*_assemble(op, fields, length, n2, left, right))
+        w1 = w1[np.argsort(np.abs(w1))]
+        floor = abs(w1[0]) if abs(w1[0]) > 0 else np.abs(w1[np.abs(w1) > 0][:1]).max(initial=1.0)
+        kept = 0
+        for w in w1:
+            if kept >= n_modes:
+                break
+            if len(w2) and np.min(np.abs(w2 - w)) <= rtol * max(abs(w), floor):
+                out.append(w)
+                kept += 1
+    return np.array(out, dtype=complex)
