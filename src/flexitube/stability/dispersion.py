@@ -180,14 +180,20 @@ def unstable_bands(tube: Tube, base: BaseState, block: str = "transverse",
 
     At a band edge two real branches collide and the growth rate rises like a square root,
     so the edge is found as the root of (growth − τ) with τ = 1e-13 × frequency scale,
-    which places it within O(τ²) of the collision. ``k_max`` defaults to 50 × the largest
-    wavenumber of the scan at which growth is seen, or 10/ℓ with ℓ = (EI/k'GA)^{1/2}.
+    which places it within O(τ²) of the collision. The scan is logarithmic in
+    [10⁻⁶ k_max, k_max] (``k_max`` defaults to 10/ℓ, ℓ = (EI/k'GA)^{1/2}); a band unstable at
+    the first scan point is reported with k_low = 0 (long-wave band), one unstable at k_max
+    with k_high = k_max (short waves grow: see :func:`is_well_posed`).
     """
     op = linear_operator(tube, base)
     fields = _block_fields(op, block)
 
     def growth(k):
         return float(np.max(_branch_frequencies(op, fields, k)[0].imag))
+
+    def slope(k):
+        omega, vg = _branch_frequencies(op, fields, k)
+        return float(vg[int(np.argmax(omega.imag))].imag)
 
     ell = float(np.sqrt(tube.bending_stiffness[2] / tube.shear_stiffness[1]))
     if k_max is None:
@@ -207,14 +213,21 @@ def unstable_bands(tube: Tube, base: BaseState, block: str = "transverse",
         while j + 1 < len(ks) and unstable[j + 1]:
             j += 1
         f = lambda k: growth(k) - scale  # noqa: E731
-        lo = ks[0] if i == 0 else brentq(f, ks[i - 1], ks[i], xtol=1e-15, rtol=1e-13)
+        # unstable at the first scan point: the band reaches the long-wave limit k → 0
+        lo = 0.0 if i == 0 else brentq(f, ks[i - 1], ks[i], xtol=1e-15, rtol=1e-13)
         hi = ks[-1] if j == len(ks) - 1 else brentq(f, ks[j], ks[j + 1], xtol=1e-15,
                                                      rtol=1e-13)
-        kk = ks[i : j + 1][int(np.argmax(g[i : j + 1]))]
-        a, b = max(lo, kk / 3.0), min(hi, kk * 3.0)
-        opt = minimize_scalar(lambda k: -growth(k), bounds=(a, b), method="bounded",
-                              options={"xatol": 1e-12 * b})
-        bands.append(UnstableBand(float(lo), float(hi), float(-opt.fun), float(opt.x)))
+        # the maximum is where ∂(Im ω)/∂k of the most unstable branch vanishes; a root of
+        # the eigenvector-derived derivative is far more accurate than a search on values
+        jmax = i + int(np.argmax(g[i : j + 1]))
+        a = lo if jmax == 0 else max(lo, ks[jmax - 1])
+        b = hi if jmax == len(ks) - 1 else min(hi, ks[jmax + 1])
+        a, b = (a + 1e-9 * (b - a), b - 1e-9 * (b - a))
+        if slope(a) > 0 > slope(b):
+            kopt = brentq(slope, a, b, xtol=1e-15, rtol=1e-14)
+        else:
+            kopt = minimize_scalar(lambda k: -growth(k), bounds=(a, b), method="bounded").x
+        bands.append(UnstableBand(float(lo), float(hi), growth(kopt), float(kopt)))
         i = j + 1
     return bands
 
