@@ -1,0 +1,28 @@
+"""Exact nonlinear travelling waves of fluid-conveying tubes (issue 4; docs/theory/waves.md).
+
+Families (all SI; ξ = s − ct):
+
+* (a) :func:`elastica_wave` -- inextensible, unshearable, constant area: elastica in closed form;
+* (b) :func:`quadrature_wave` -- inextensible, area A(κ): the quadrature family;
+* (c) :func:`general_wave` -- extensible and shearable, any A(Ω, Γ): shooting + continuation;
+* (d) :func:`ring_wave` -- the sliding/rotating ring (closed loop), exact for the full model;
+  :func:`helix_wave` -- its 3D generalisation (sliding helices), and :func:`spatial_wave` for
+  general 3D orbits of the reduced equations.
+
+Each returns a wave object with ``.profile(n)`` → :class:`WaveProfile` (``.to_xarray()``).
+"""
+
+from flexitube.waves.common import hose_tube, wave_constants
+from flexitube.waves.elastica import elastica_wave
+from flexitube.waves.profile import NoWaveError, WaveProfile
+from flexitube.waves.reduced import WaveConstants, first_integrals
+
+__all__ = [
+    "NoWaveError",
+    "WaveConstants",
+    "WaveProfile",
+    "elastica_wave",
+    "first_integrals",
+    "hose_tube",
+    "wave_constants",
+]
