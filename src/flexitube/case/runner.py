@@ -1,0 +1,183 @@
+"""Running a case: simulator chunks → netCDF (+ VTK) as the run goes → end-of-run summary.
+
+:func:`run_case` is what ``flexitube run`` calls; :func:`simulate` is the notebook form
+(returns the results as an ``xarray.Dataset``). Both take the simulator through an
+:class:`Engine` — the adapter :func:`flexitube.case.build.engine` builds one from a case with
+:mod:`flexitube.dynamics`; any object with the same fields works (tests use a synthetic one).
+
+A results directory holds::
+
+    case.toml       the case file as written
+    resolved.toml   every key with its value (defaults filled in)
+    results.nc      netCDF4, appended and flushed per chunk (status: running → completed …)
+    tube.pvd, vtk/  VTK time series, if output.vtk = true
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time as _time
+from collections.abc import Callable, Mapping
+from pathlib import Path
+
+import numpy as np
+
+from flexitube.case.case import Case
+from flexitube.errors import ParameterError
+
+Chunk = Mapping[str, np.ndarray]
+
+
+@dataclasses.dataclass
+class Engine:
+    """A simulation ready to run, as the runner needs it.
+
+    Attributes:
+
+    * ``static`` -- ``s_node`` (node), ``s_element`` (element), optionally ``s_joint``, m, and
+      ``reference_position`` (node, 3), m (the unperturbed configuration).
+    * ``t_end`` -- final simulated time, s.
+    * ``run`` -- ``run(callback)`` runs the simulation, calling ``callback(chunk)`` with each
+      chunk of saved states (``time`` (n,) s plus the fields of the results contract, leading
+      axis n); returns ``None`` when it finished, or a one-line reason when the integration
+      failed (e.g. a Newton solve did not converge).
+    * ``attrs`` -- extra global attributes for the results file (time step, integrator, …).
+    """
+
+    static: dict[str, np.ndarray]
+    t_end: float
+    run: Callable[[Callable[[Chunk], None]], str | None]
+    attrs: dict = dataclasses.field(default_factory=dict)
+
+
+@dataclasses.dataclass(frozen=True)
+class RunResult:
+    """What :func:`run_case` did: ``directory``, ``results`` (the .nc path), ``status``
+    ("completed", "failed"), the motion ``summary`` (:class:`~flexitube.viz.motion.MotionSummary`),
+    ``saved_states`` and ``wall_time`` (s)."""
+
+    directory: Path
+    results: Path
+    status: str
+    summary: object
+    saved_states: int
+    wall_time: float
+    vtk: Path | None = None
+
+
+def as_case(case) -> Case:
+    """A :class:`Case` from a Case, a path to a TOML file, or a dict of tables."""
+    if isinstance(case, Case):
+        return case
+    if isinstance(case, dict):
+        return Case.from_dict(case)
+    if isinstance(case, str | Path):
+        return Case.from_toml(case)
+    raise ParameterError("case", "must be a Case, a TOML file path or a dict",
+                         type(case).__name__)
+
+
+def case_attributes(case: Case) -> dict:
+    """Global attributes describing the case (for results files; SI units)."""
+    from flexitube import __version__
+
+    t = case.tube
+    return {
+        "title": case.title or case.name,
+        "source": f"flexitube {__version__}",
+        "flexitube_version": __version__,
+        "case_name": case.name,
+        "case_file": str(case.path) if case.path is not None else "",
+        "case_toml": case.text,
+        "case_resolved": case.to_toml(),
+        "tube_length": t.length,
+        "display_radius": t.display_radius(),
+        "flow_area0": t.area0(),
+        "topology": case.boundary.topology,
+        "boundary_start": case.boundary.start,
+        "boundary_end": case.boundary.end,
+        "boundary_flow": case.boundary.flow,
+        "fluid_density": case.fluid.density,
+        "inflow": case.fluid.inflow_value(),
+        "inflow_kind": "flux" if case.fluid.flux is not None else "speed",
+    }
+
+
+def run_case(case, out=None, *, progress: Callable[[float, float], None] | None = None,
+             engine: Engine | None = None) -> RunResult:
+    """Run a case and write its results directory; returns a :class:`RunResult`.
+
+    ``out`` overrides the results directory (default: ``case.results_dir()``). ``progress``
+    is called as ``progress(t, t_end)`` (s) after every chunk. ``engine`` defaults to
+    :func:`flexitube.case.build.engine` (the nonlinear simulator). On an exception
+    (including Ctrl-C) the results file keeps every chunk written so far and is marked
+    ``interrupted``/``failed``; the exception propagates.
+    """
+    from flexitube.io.netcdf import RESULTS_FILE, ResultsWriter, load
+    from flexitube.io.vtk import VTKSeriesWriter
+    from flexitube.viz.motion import summarise
+
+    case = as_case(case)
+    directory = case.results_dir(out)
+    directory.mkdir(parents=True, exist_ok=True)
+    (directory / "case.toml").write_text(case.text, encoding="utf-8")
+    (directory / "resolved.toml").write_text(case.to_toml(), encoding="utf-8")
+    if engine is None:
+        from flexitube.case.build import engine as build_engine
+
+        engine = build_engine(case)
+    start = _time.perf_counter()
+    attrs = {**case_attributes(case), **engine.attrs}
+    path = directory / RESULTS_FILE
+    writer = ResultsWriter(path, static=engine.static, attrs=attrs, fields=case.output.fields)
+    vtk = None
+    if case.output.vtk:
+        vtk = VTKSeriesWriter(directory / "vtk", radius=case.tube.display_radius(),
+                              area0=case.tube.area0(),
+                              closed=case.boundary.topology == "ring",
+                              pvd=directory / "tube.pvd")
+
+    def callback(chunk: Chunk) -> None:
+        writer.append(chunk)
+        if vtk is not None:
+            vtk.append(chunk)
+        if progress is not None and writer.t_last is not None:
+            progress(writer.t_last, engine.t_end)
+
+    try:
+        failure = engine.run(callback)
+    except KeyboardInterrupt:
+        writer.close("interrupted", error="interrupted by the user (KeyboardInterrupt)")
+        raise
+    except BaseException as exc:
+        writer.close("failed", error=f"{type(exc).__name__}: {exc}"[:2000])
+        raise
+    status = "completed" if failure is None else "failed"
+    if failure is not None:
+        writer.set_attributes(status="failed", error=failure)
+    summary = summarise(load(path)) if writer.n_saved else None
+    extra = {}
+    if summary is not None:
+        extra = {
+            "summary": summary.message,
+            "summary_kind": summary.kind,
+            "summary_frequency_hz": summary.frequency,
+            "summary_amplitude_m": summary.amplitude,
+        }
+    wall = _time.perf_counter() - start
+    writer.close(status, wall_time_s=wall, error=failure, **extra)
+    return RunResult(directory, path, status, summary, writer.n_saved, wall,
+                     vtk=None if vtk is None else vtk.pvd)
+
+
+def simulate(case, out=None, *, progress: Callable[[float, float], None] | None = None):
+    """Run a case (a :class:`Case`, a TOML path or a dict) and return its results Dataset.
+
+    Writes the results directory like ``flexitube run`` (``out`` or the case's default) and
+    returns :func:`flexitube.io.load` of it: an ``xarray.Dataset`` with SI variables
+    (position in m, time in s, …) and the run summary in ``ds.attrs["summary"]``.
+    """
+    from flexitube.io.netcdf import load
+
+    result = run_case(case, out, progress=progress)
+    return load(result.results)

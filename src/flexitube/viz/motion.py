@@ -1,0 +1,207 @@
+"""What happened in a run: stable, oscillating, fluttering at f Hz, diverged, or failed.
+
+:func:`analyse_motion` classifies the motion of one monitored point (the tip of a cantilever,
+in general the node that moves most) from its displacement history; :func:`summarise` applies
+it to a results Dataset. It needs NumPy only (no matplotlib).
+
+Method (documented in docs/user/results.md):
+
+1. The displacement d(t) (m) is projected on its principal direction over the last half of the
+   run, giving a scalar signal y(t) (a whirling motion has equal amplitude in any direction).
+2. Frequency f (Hz): from the zero crossings of y minus its linear trend over the last half,
+   located by linear interpolation: f = (crossings − 1) / (2 × their time span).
+3. Amplitude a (m): half the peak-to-peak range of y over the last analysis window (the last
+   quarter of the run, at least three periods, at most half). Growth rate σ (1/s):
+   least-squares slope of log(peak |y − trend|) against time over the same window.
+4. Classification, with w the window length:
+   * non-finite values → ``failed``; |d| > 100 L → ``diverged`` (blow-up);
+   * oscillatory (≥ 4 crossings in the last half): σ w > 0.2 → ``fluttering`` (growing);
+     |σ w| ≤ 0.2 and a > 2 a₀ (grew from the initial amplitude a₀) → ``fluttering`` (limit
+     cycle); |σ w| ≤ 0.2 otherwise → ``oscillating`` (neutral); σ w < −0.2 → ``stable``;
+   * not oscillatory: a final static deflection larger than 3× the initial one and above the
+     noise floor → ``diverged`` (static divergence, e.g. buckling); otherwise ``stable``.
+   "Initial" means the first 5 % of the run (at least two periods, at most a quarter). The
+   displacement should be measured from the reference (unperturbed) configuration, so that
+   the initial perturbation counts as the initial deflection.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class MotionSummary:
+    """Result of :func:`analyse_motion`.
+
+    Attributes:
+
+    * ``kind`` -- "stable", "oscillating", "fluttering", "diverged" or "failed".
+    * ``frequency`` -- oscillation frequency, Hz (None if not oscillatory).
+    * ``amplitude`` -- half peak-to-peak lateral motion over the final window, m.
+    * ``growth_rate`` -- envelope growth rate σ (1/s; negative = decaying), None if undefined.
+    * ``deflection`` -- final static displacement of the monitored point (mean over the final
+      window), m.
+    * ``node`` -- index of the monitored node (None when analysing a bare signal).
+    * ``message`` -- one line for people.
+    """
+
+    kind: str
+    frequency: float | None
+    amplitude: float
+    growth_rate: float | None
+    deflection: float
+    node: int | None
+    message: str
+
+    def to_dict(self) -> dict:
+        """JSON-friendly dict (units: Hz, m, 1/s)."""
+        return dataclasses.asdict(self)
+
+
+def _crossings(t, y):
+    """Times where y changes sign (linear interpolation)."""
+    s = np.signbit(y)
+    idx = np.nonzero(s[1:] != s[:-1])[0]
+    y0, y1 = y[idx], y[idx + 1]
+    frac = np.where(y1 != y0, y0 / (y0 - y1), 0.5)
+    return t[idx] + frac * (t[idx + 1] - t[idx])
+
+
+def _peaks(t, y):
+    """Local maxima of |y|: (times, values) of each half-cycle's largest |y|."""
+    a = np.abs(y)
+    s = np.signbit(y)
+    bounds = np.concatenate([[0], np.nonzero(s[1:] != s[:-1])[0] + 1, [len(y)]])
+    tp, ap = [], []
+    for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
+        if i1 - i0 < 1:
+            continue
+        j = i0 + int(np.argmax(a[i0:i1]))
+        tp.append(t[j])
+        ap.append(a[j])
+    # the first and last half-cycles are cut by the window: drop them
+    return np.array(tp[1:-1]), np.array(ap[1:-1])
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.3g}"
+
+
+def analyse_motion(time, displacement, *, length: float = 1.0, node: int | None = None
+                   ) -> MotionSummary:
+    """Classify the motion of one point from its displacement history.
+
+    Arguments: ``time`` (n,) in s (increasing), ``displacement`` (n, 3) or (n,) in m (relative
+    to the initial position), ``length`` a length scale L of the structure (m; sets the
+    blow-up and noise thresholds: 100 L and 1e-9 L). See the module docstring for the method.
+    """
+    t = np.asarray(time, dtype=float)
+    d = np.asarray(displacement, dtype=float)
+    if d.ndim == 1:
+        d = d[:, None]
+    n = len(t)
+    if n < 4:
+        return MotionSummary("stable", None, 0.0, None, 0.0, node,
+                             "too few saved states to analyse the motion")
+    finite = np.all(np.isfinite(d), axis=1)
+    if not np.all(finite):
+        t_bad = t[np.argmin(finite)]
+        return MotionSummary("failed", None, float("nan"), None, float("nan"), node,
+                             f"failed: non-finite state at t = {_fmt(t_bad)} s")
+    mag = np.linalg.norm(d, axis=1)
+    if mag.max() > 100 * length:
+        return MotionSummary("diverged", None, float(mag.max()), None, float(mag[-1]), node,
+                             f"diverged: displacement {_fmt(mag.max())} m > 100 L")
+    noise = 1e-9 * length
+    half = t >= t[0] + 0.5 * (t[-1] - t[0])
+    # principal direction of the late motion (a whirl has no preferred one: any is fine)
+    late = d[half] - d[half].mean(axis=0)
+    if np.max(np.abs(late)) > 0:
+        _, _, vt = np.linalg.svd(late, full_matrices=False)
+        e = vt[0]
+    else:
+        e = d[-1] / (np.linalg.norm(d[-1]) or 1.0)
+    y = d @ e
+    th, yh = t[half], y[half]
+    trend = np.polyval(np.polyfit(th, yh, 1), th) if len(th) > 2 else np.full_like(yh, yh.mean())
+    osc = yh - trend
+    cross = _crossings(th, osc)
+    oscillatory = len(cross) >= 4 and np.ptp(osc) > 2 * noise
+    span = t[-1] - t[0]
+    freq = (len(cross) - 1) / (2 * (cross[-1] - cross[0])) if oscillatory else None
+    window = max(0.25 * span, 3.0 / freq) if freq else 0.25 * span
+    window = min(window, 0.5 * span)
+    last = t >= t[-1] - window
+    # the start: long enough for two periods, short enough not to include the growth
+    first = t <= t[0] + min(max(0.05 * span, 2.0 / freq if freq else 0.0), 0.25 * span)
+    amp = 0.5 * float(np.ptp(y[last]))
+    amp0 = 0.5 * float(np.ptp(y[first]))
+    deflection = float(np.linalg.norm(d[last].mean(axis=0)))
+    if oscillatory:
+        in_window = th >= t[-1] - window
+        tp, ap = _peaks(th[in_window], osc[in_window])
+        ok = ap > noise
+        sigma = float(np.polyfit(tp[ok], np.log(ap[ok]), 1)[0]) if ok.sum() >= 3 else 0.0
+        change = sigma * window
+        f = _fmt(freq)
+        if change > 0.2:
+            return MotionSummary("fluttering", freq, amp, sigma, deflection, node,
+                                 f"fluttering (growing) at {f} Hz: amplitude {_fmt(amp)} m, "
+                                 f"growth rate {_fmt(sigma)} 1/s")
+        if change < -0.2:
+            return MotionSummary("stable", freq, amp, sigma, deflection, node,
+                                 f"stable: oscillation at {f} Hz decaying at "
+                                 f"{_fmt(-sigma)} 1/s, amplitude {_fmt(amp)} m")
+        if amp > 2 * amp0:
+            return MotionSummary("fluttering", freq, amp, sigma, deflection, node,
+                                 f"fluttering at {f} Hz, amplitude {_fmt(amp)} m (limit cycle)")
+        return MotionSummary("oscillating", freq, amp, sigma, deflection, node,
+                             f"oscillating at {f} Hz, amplitude {_fmt(amp)} m, neither "
+                             "growing nor decaying")
+    d0 = float(np.max(mag[first]))
+    if deflection > max(3 * d0, 1e3 * noise):
+        growing = mag[-1] > 1.05 * float(np.median(mag[last]))
+        state = "still growing" if growing else "settled"
+        return MotionSummary("diverged", None, amp, None, deflection, node,
+                             f"diverged (static divergence): deflection {_fmt(deflection)} m, "
+                             f"{state}")
+    what = "at rest" if np.max(mag[last]) < max(1e-3 * mag.max(), 1e3 * noise) else "settled"
+    return MotionSummary("stable", None, amp, None, deflection, node,
+                         f"stable: {what}, deflection {_fmt(deflection)} m")
+
+
+def monitored_node(position) -> int:
+    """Index of the node whose displacement from its initial position has the largest RMS."""
+    p = np.asarray(position, dtype=float)
+    disp = p - p[0]
+    rms = np.sqrt(np.nanmean(np.sum(disp * disp, axis=-1), axis=0))
+    rms = np.where(np.isfinite(rms), rms, np.inf)
+    return int(np.argmax(rms))
+
+
+def displacement(ds):
+    """Node displacements (time, node, xyz), m, from ``reference_position`` if the file has
+    it (the unperturbed configuration), else from the first saved state."""
+    pos = ds["position"].values
+    ref = ds["reference_position"].values if "reference_position" in ds else pos[0]
+    return pos - ref[None]
+
+
+def summarise(ds) -> MotionSummary:
+    """:func:`analyse_motion` of the node that moves most in a results Dataset.
+
+    A run recorded as ``failed`` in ``ds.attrs["status"]`` is reported as such, with the
+    motion analysed up to the failure.
+    """
+    pos = ds["position"].values
+    L = float(ds.attrs.get("tube_length", 1.0))
+    node = monitored_node(pos)
+    d = displacement(ds)[:, node]
+    s = analyse_motion(ds["time"].values, d, length=L, node=node)
+    if ds.attrs.get("status") == "failed":
+        why = ds.attrs.get("error", "")
+        return dataclasses.replace(s, kind="failed", message=f"failed: {why}; before: {s.message}")
+    return s

@@ -1,0 +1,78 @@
+"""A self-contained interactive HTML viewer of a run (``flexitube view``).
+
+One HTML file with everything inline (data as base64 Float32 arrays, a small hand-written
+canvas renderer, CSS): it opens from disk with no network. It shows the tube in 3D as a
+shaded tube (depth-sorted segments with perspective), a time slider, play/pause and speed,
+the run summary, and the camera turns with the mouse (drag), zooms (wheel) and resets
+(double click). Keyboard: space = play/pause, ←/→ = step.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+from pathlib import Path
+
+import numpy as np
+
+from flexitube.io.vtk import drawing_radius, element_to_node
+from flexitube.viz._viewer_template import TEMPLATE as _TEMPLATE
+
+#: body colour of the tube (also what the headless-browser test looks for)
+TUBE_RGB = (217, 72, 15)
+
+
+def _b64(arr) -> str:
+    return base64.b64encode(np.ascontiguousarray(arr, dtype="<f4").tobytes()).decode("ascii")
+
+
+def viewer_data(ds, max_frames: int = 300) -> dict:
+    """The JSON-able payload of the viewer: frames (positions, m), times (s), radii (m)."""
+    from flexitube.viz.animate import frame_indices
+
+    pos = ds["position"].values
+    t = ds["time"].values
+    idx = frame_indices(len(t), max_frames)
+    finite = np.isfinite(pos[idx]).all(axis=(1, 2))
+    idx = idx[finite] if finite.any() else idx[:1]
+    n_nodes = pos.shape[1]
+    L = float(ds.attrs.get("tube_length", np.ptp(ds["s_node"].values) or 1.0))
+    r0 = float(ds.attrs.get("display_radius", 0.01 * L))
+    a0 = float(ds.attrs.get("flow_area0", 0.0))
+    if "area" in ds and a0 > 0:
+        radius = np.stack([drawing_radius(element_to_node(ds["area"].values[i], n_nodes), r0, a0)
+                           for i in idx])
+    else:
+        radius = np.full((len(idx), n_nodes), r0)
+    # a thin tube would vanish on screen: draw it at least 0.6 % of its length thick
+    radius = np.maximum(radius, 0.006 * L)
+    return {
+        "title": str(ds.attrs.get("title") or ds.attrs.get("case_name") or "flexitube"),
+        "summary": str(ds.attrs.get("summary", "")),
+        "status": str(ds.attrs.get("status", "")),
+        "closed": ds.attrs.get("topology") == "ring",
+        "clamped": ds.attrs.get("boundary_start") == "clamped" and ds.attrs.get("topology",
+                                                                                 "open") == "open",
+        "n_frames": int(len(idx)),
+        "n_nodes": int(n_nodes),
+        "times": t[idx].tolist(),
+        "positions": _b64(pos[idx]),
+        "radius": _b64(radius),
+        "colour": "rgb({},{},{})".format(*TUBE_RGB),
+    }
+
+
+def write_viewer(ds, out, *, max_frames: int = 300) -> Path:
+    """Write the viewer HTML for the results Dataset ``ds`` to ``out``; returns the path."""
+    from flexitube.errors import ParameterError
+
+    if ds.sizes.get("time", 0) == 0:
+        raise ParameterError("RESULTS", "the results file holds no saved states yet")
+    data = viewer_data(ds, max_frames)
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    text = (_TEMPLATE.replace("__TITLE__", html.escape(data["title"]))
+            .replace("__DATA__", json.dumps(data).replace("</", "<\\/")))
+    out.write_text(text, encoding="utf-8")
+    return out
