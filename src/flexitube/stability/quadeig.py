@@ -1,0 +1,103 @@
+"""Quadratic eigenvalue problems  (λ² M + λ C + K) φ = 0  from a collocation with replaced rows.
+
+Generic linear algebra for the finite-length stability models (docs/theory/classical.md §3.3):
+
+* rows ``bc_rows`` of (M, C, K) are boundary conditions (row replacement); the other rows are
+  collocation equations whose M-block is the identity (collocation of η̈);
+* when the boundary rows do not involve λ (their M- and C-rows vanish) the boundary unknowns
+  are eliminated exactly, φ = P φ_i (:func:`boundary_reduction`), which removes the
+  2·(number of BC rows) infinite eigenvalues a singular companion pencil would carry, and the
+  reduced problem λ² φ_i + λ C_r φ_i + K_r φ_i = 0 is linearised as the standard eigenproblem of
+  the first companion matrix (:func:`companion_eig`)
+
+      A = [[0, I], [−K_r, −C_r]],   eigenvalues λ,  eigenvectors (φ_i, λ φ_i);
+
+* otherwise (λ-dependent boundary rows: end mass, Kelvin–Voigt shear with end loads) the full
+  companion pencil (A, B) = ([[0, I], [−K, −C]], [[I, 0], [0, M]]) is solved by QZ and the
+  infinite eigenvalues (B singular) are dropped (:func:`pencil_eig`);
+* when C ≡ 0 the problem is one in μ = −λ² (half the size), solved as a real eigenproblem, so
+  a real ω comes out exactly real: needed to see that an undamped, non-gyroscopic system
+  (Beck's column, β = 0) is neutrally stable rather than stable/unstable at round-off.
+
+All quantities are dimensionless; nothing here knows the physics.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+
+__all__ = ["boundary_reduction", "companion_eig", "pencil_eig"]
+
+
+def boundary_reduction(K: np.ndarray, bc_rows) -> np.ndarray | None:
+    """Matrix P with φ = P φ_i for every φ satisfying the boundary rows of K (K[bc_rows] φ = 0).
+
+    The unknowns eliminated are those at the indices ``bc_rows`` (the nodes whose collocation
+    rows were replaced), φ_b = −K_bb⁻¹ K_bi φ_i.  Returns None when K_bb is numerically singular
+    (then use :func:`pencil_eig`).
+    """
+    n = K.shape[0]
+    b = np.asarray(bc_rows, dtype=int)
+    i = np.setdiff1d(np.arange(n), b)
+    Kbb = K[np.ix_(b, b)]
+    if np.linalg.cond(Kbb) > 1e13:
+        return None
+    E = -np.linalg.solve(Kbb, K[np.ix_(b, i)])
+    P = np.zeros((n, len(i)), dtype=E.dtype)
+    P[b] = E
+    P[i, np.arange(len(i))] = 1.0
+    return P
+
+
+def companion_eig(Kr: np.ndarray, Cr: np.ndarray | None, vectors: bool = False):
+    """Eigenvalues λ (and φ_i columns) of λ² φ + λ C_r φ + K_r φ = 0 (identity mass).
+
+    ``Cr=None`` means C ≡ 0: solved in μ = −λ² with λ = ±√(−μ), a real positive μ giving an
+    exactly imaginary λ (exactly real ω).
+    """
+    m = Kr.shape[0]
+    if Cr is None:
+        if vectors:
+            mu, v = sla.eig(Kr, check_finite=False)
+        else:
+            mu, v = sla.eigvals(Kr, check_finite=False), None
+        root = np.sqrt(-mu.astype(complex))
+        real = mu.imag == 0
+        root = np.where(real & (mu.real > 0), 1j * np.sqrt(np.abs(mu.real)), root)
+        root = np.where(real & (mu.real <= 0), np.sqrt(np.abs(mu.real)) + 0j, root)
+        lam = np.concatenate([root, -root])
+        return lam, (None if v is None else np.concatenate([v, v], axis=1))
+    A = np.zeros((2 * m, 2 * m), dtype=np.result_type(Kr, Cr))
+    A[:m, m:] = np.eye(m)
+    A[m:, :m] = -Kr
+    A[m:, m:] = -Cr
+    if vectors:
+        lam, v = sla.eig(A, check_finite=False, overwrite_a=True)
+        return lam, v[:m]
+    return sla.eigvals(A, check_finite=False, overwrite_a=True), None
+
+
+def pencil_eig(M: np.ndarray, C: np.ndarray, K: np.ndarray, vectors: bool = False):
+    """Finite eigenvalues λ (and φ columns) of (λ²M + λC + K)φ = 0 by QZ on the companion pencil.
+
+    Eigenvalues with |β| ≤ 1e-13 |α| of the homogeneous pair (α, β) are infinite (singular M from
+    boundary rows) and dropped.
+    """
+    n = M.shape[0]
+    dtype = np.result_type(M, C, K)
+    A = np.zeros((2 * n, 2 * n), dtype=dtype)
+    B = np.zeros((2 * n, 2 * n), dtype=dtype)
+    A[:n, n:] = np.eye(n)
+    A[n:, :n] = -K
+    A[n:, n:] = -C
+    B[:n, :n] = np.eye(n)
+    B[n:, n:] = M
+    if vectors:
+        w, v = sla.eig(A, B, homogeneous_eigvals=True, check_finite=False)
+    else:
+        w, v = sla.eigvals(A, B, homogeneous_eigvals=True, check_finite=False), None
+    alpha, beta = w
+    finite = np.abs(beta) > 1e-13 * np.abs(alpha)
+    lam = alpha[finite] / beta[finite]
+    return lam, (None if v is None else v[:n, finite])
