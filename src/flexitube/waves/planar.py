@@ -23,10 +23,11 @@ from flexitube.waves.profile import NoWaveError, WaveProfile
 from flexitube.waves.reduced import WaveConstants
 
 
-@partial(jax.jit, static_argnames=("inextensible",))
-def _rhs_flat(tube, k, Nc, z, guess, inextensible):
-    dz, a, ok, det = reduced.planar_rhs(tube, k, Nc, z, guess, inextensible)
-    return jnp.concatenate([dz, a, jnp.array([ok.astype(float), det])])
+@partial(jax.jit, static_argnames=("inextensible", "fast"))
+def _rhs_flat(tube, k, Nc, z, guess, inextensible, fast=False):
+    dz, a, ok, det = reduced.planar_rhs(tube, k, Nc, z, guess, inextensible, fast)
+    flag = (ok <= 1e-14).astype(float) if fast else ok.astype(float)
+    return jnp.concatenate([dz, a, jnp.array([flag, det])])
 
 
 @partial(jax.jit, static_argnames=("inextensible",))
@@ -69,9 +70,14 @@ class PlanarSystem:
         self.nfev = 0
 
     def __call__(self, xi, z):
+        zj = jnp.asarray(z)
         out = np.asarray(
-            _rhs_flat(self.tube, self.k, self.Nc, jnp.asarray(z), self.guess, self.inextensible)
+            _rhs_flat(self.tube, self.k, self.Nc, zj, self.guess, self.inextensible, True)
         )
+        if out[4 + self.na] != 1.0:  # warm start not good enough: Newton to convergence
+            out = np.asarray(
+                _rhs_flat(self.tube, self.k, self.Nc, zj, self.guess, self.inextensible)
+            )
         self.nfev += 1
         if out[4 + self.na] != 1.0 or not np.all(np.isfinite(out)) or out[-1] * self.det_sign <= 0:
             raise _Singular(f"strain equations singular at xi = {xi:.6g} m")
@@ -81,10 +87,12 @@ class PlanarSystem:
     def strains(self, theta, mm3, guess=None):
         """Strains a (n, na) at states (θ, 𝔪₃) (arrays along the orbit, in order)."""
         g = self.guess if guess is None else jnp.asarray(guess, float)
-        a, ok, det = _strains_along(
-            self.tube, self.k, self.Nc, jnp.asarray(theta), jnp.asarray(mm3), g, self.inextensible
+        a, ok, det = reduced.bucketed(
+            lambda th, mm: _strains_along(self.tube, self.k, self.Nc, th, mm, g, self.inextensible),
+            np.asarray(theta, float),
+            np.asarray(mm3, float),
         )
-        if not bool(jnp.all(ok)) or bool(jnp.any(det * self.det_sign <= 0)):
+        if not bool(np.all(ok)) or bool(np.any(det * self.det_sign <= 0)):
             raise _Singular("strain equations singular along the orbit")
         return np.asarray(a)
 
@@ -212,7 +220,7 @@ def profile_from_samples(wave: PlanarWave, xi, s: dict) -> WaveProfile:
     Omega[:, 2] = s["kappa"]
     Gamma = np.zeros((n, 3))
     Gamma[:, :2] = s["Gamma"]
-    f = {key: np.asarray(v) for key, v in reduced.pointwise_fields(tube, k, Omega, Gamma).items()}
+    f = reduced.bucketed(lambda O, G: reduced.pointwise_fields(tube, k, O, G), Omega, Gamma)
     th = np.asarray(s["theta"])
     c_, s_ = np.cos(th), np.sin(th)
     Lam = np.zeros((n, 3, 3))
@@ -225,19 +233,17 @@ def profile_from_samples(wave: PlanarWave, xi, s: dict) -> WaveProfile:
         force = f["n"]
     lam = np.linalg.norm(Gamma, axis=1)
     position = np.stack([s["x"], s["y"], np.zeros(n)], axis=1)
-    fi = reduced.first_integrals(
-        tube,
-        k.c,
-        jnp.asarray(position),
-        jnp.asarray(Lam),
-        jnp.asarray(Omega),
-        jnp.asarray(Gamma),
-        jnp.asarray(f["u"]),
-        jnp.asarray(f["Q"]),
-        jnp.asarray(-f["pressure"]),
-        jnp.asarray(force - f["n"]),
+    fi = reduced.bucketed(
+        lambda *a: reduced.first_integrals(tube, k.c, *a),
+        position,
+        Lam,
+        Omega,
+        Gamma,
+        f["u"],
+        f["Q"],
+        -f["pressure"],
+        force - f["n"],
     )
-    fi = {key: np.asarray(v) for key, v in fi.items()}
     quat = np.stack([np.cos(th / 2), np.zeros(n), np.zeros(n), np.sin(th / 2)], axis=1)
     shift = (
         np.array([wave.shift[0], wave.shift[1], 0.0])
@@ -279,33 +285,34 @@ def profile_from_samples(wave: PlanarWave, xi, s: dict) -> WaveProfile:
 # ------------------------------------------------------------------------------- orbit tools
 
 
+@partial(jax.jit, static_argnames=("inextensible",))
+def _turning(tube, k, Nc, theta, guess, inextensible):
+    if inextensible:
+        a = jnp.zeros(1)
+        r = reduced.planar_residual(a, tube, k, Nc, theta, 0.0, True)
+        return r[0], a, jnp.array(True)
+
+    def force_res(g):
+        a = jnp.array([0.0, g[0], g[1]])
+        return reduced.planar_residual(a, tube, k, Nc, theta, 0.0, False)[1:]
+
+    g, ok, _ = reduced._newton(force_res, guess)
+    a = jnp.array([0.0, g[0], g[1]])
+    r = reduced.planar_residual(a, tube, k, Nc, theta, 0.0, False)
+    return r[0], a, ok
+
+
 def turning_state(tube, k, Nc, theta, inextensible: bool, guess=None):
     """State at a turning point of θ (κ = 0): returns (𝔪₃, a) with a the strains there.
 
     Solves the force equations for Γ at κ = 0 (extensible) and evaluates 𝔪₃ = m₃ − c²J₃·0
     from the model; used to start orbits of given amplitude θ_max.
     """
-    if inextensible:
-        a = jnp.zeros(1)
-        r = reduced.planar_residual(a, tube, k, jnp.asarray(Nc, float), theta, 0.0, True)
-        return float(r[0]), np.zeros(1)
-
-    def force_res(g):
-        a = jnp.array([0.0, g[0], g[1]])
-        r = reduced.planar_residual(a, tube, k, jnp.asarray(Nc, float), theta, 0.0, False)
-        return r[1:]
-
-    g0 = jnp.array([1.0, 0.0]) if guess is None else jnp.asarray(guess, float)
-    g, ok, det = _newton_jit(force_res, g0)
+    g0 = jnp.array([1.0, 0.0]) if guess is None else jnp.asarray(guess, float)[-2:]
+    mm, a, ok = _turning(tube, k, jnp.asarray(Nc, float), float(theta), g0, inextensible)
     if not bool(ok):
         raise NoWaveError("load", "force balance has no solution at the turning point", None)
-    a = jnp.array([0.0, g[0], g[1]])
-    r = reduced.planar_residual(a, tube, k, jnp.asarray(Nc, float), theta, 0.0, False)
-    return float(r[0]), np.asarray(a)
-
-
-def _newton_jit(fun, g0):
-    return reduced._newton(fun, g0)
+    return float(mm), np.asarray(a)
 
 
 def orbit_from_turning_point(

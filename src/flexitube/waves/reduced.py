@@ -116,6 +116,33 @@ def planar_residual(a, tube, k, Nc, theta, mm3, inextensible: bool):
     return jnp.array([r_m[2], r_n[0], r_n[1]])
 
 
+def _det(J):
+    """Determinant; closed form for n ≤ 3 (avoids LAPACK calls, which dominate on CPU)."""
+    n = J.shape[0]
+    if n == 1:
+        return J[0, 0]
+    if n == 2:
+        return J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+    if n == 3:
+        return jnp.dot(J[0], jnp.cross(J[1], J[2]))
+    return jnp.linalg.det(J)
+
+
+def _solve(J, b):
+    """J⁻¹ b; adjugate formulas for n ≤ 3 (Cramer), LAPACK otherwise."""
+    n = J.shape[0]
+    if n == 1:
+        return b / J[0, 0]
+    if n == 2:
+        d = _det(J)
+        return jnp.array([J[1, 1] * b[0] - J[0, 1] * b[1], J[0, 0] * b[1] - J[1, 0] * b[0]]) / d
+    if n == 3:
+        c0, c1, c2 = jnp.cross(J[1], J[2]), jnp.cross(J[2], J[0]), jnp.cross(J[0], J[1])
+        adj = jnp.stack([c0, c1, c2], axis=1)  # inverse = adj / det (columns = cofactors)
+        return adj @ b / jnp.dot(J[0], c0)
+    return jnp.linalg.solve(J, b)
+
+
 def _newton(fun, a0, maxit=60, tol=1e-15):
     """Newton's method for a small square system, Jacobian by forward-mode autodiff.
 
@@ -130,7 +157,7 @@ def _newton(fun, a0, maxit=60, tol=1e-15):
     def body(carry):
         a, it, _ = carry
         J = jax.jacfwd(fun)(a)
-        da = -jnp.linalg.solve(J, fun(a))
+        da = -_solve(J, fun(a))
         a = a + da
         err = jnp.max(jnp.abs(da)) / (jnp.max(jnp.abs(a)) + 1.0)
         err = jnp.where(jnp.isfinite(err), err, jnp.inf)
@@ -139,7 +166,25 @@ def _newton(fun, a0, maxit=60, tol=1e-15):
     a, it, err = jax.lax.while_loop(cond, body, (a0, 0, jnp.inf))
     J = jax.jacfwd(fun)(a)
     converged = (err >= 0) & (err <= tol * 1e3) & jnp.all(jnp.isfinite(a))
-    return a, converged, jnp.linalg.det(J)
+    return a, converged, _det(J)
+
+
+def _newton_unrolled(fun, a0, n=3):
+    """``n`` unrolled Newton steps (fast on CPU: one fused kernel, no while loop).
+
+    Returns (a, err, det) with err the last step relative to (|a|∞ + 1); callers fall back
+    to :func:`_newton` when err is not at round-off.
+    """
+    a = a0
+    err = jnp.inf
+    for _ in range(n):
+        J = jax.jacfwd(fun)(a)
+        da = -_solve(J, fun(a))
+        a = a + da
+        err = jnp.max(jnp.abs(da)) / (jnp.max(jnp.abs(a)) + 1.0)
+    J = jax.jacfwd(fun)(a)
+    err = jnp.where(jnp.isfinite(err) & jnp.all(jnp.isfinite(a)), err, jnp.inf)
+    return a, err, _det(J)
 
 
 @partial(jax.jit, static_argnames=("inextensible",))
@@ -153,21 +198,36 @@ def planar_strains(tube, k, Nc, theta, mm3, guess, inextensible: bool):
     return _newton(lambda a: planar_residual(a, tube, k, Nc, theta, mm3, inextensible), guess)
 
 
-@partial(jax.jit, static_argnames=("inextensible",))
-def planar_rhs(tube, k, Nc, z, guess, inextensible: bool):
-    """Right-hand side of the planar reduced ODE (waves.md (2.8)) and the strains used.
+def planar_derivative(tube, Nc, z, a, inextensible: bool):
+    """dz/dξ of the planar reduced ODE (waves.md (2.8)) at state z with strains a.
 
-    z = (x, y, θ, 𝔪₃) in (m, m, rad, N m); returns (dz/dξ, a, converged, det).
-    x' = cosθ Γ1 − sinθ Γ2, y' = sinθ Γ1 + cosθ Γ2, θ' = κ, 𝔪₃' = −(Γ × Λᵀ N)₃.
+    z = (x, y, θ, 𝔪₃) in (m, m, rad, N m): x' = cosθ Γ1 − sinθ Γ2, y' = sinθ Γ1 + cosθ Γ2,
+    θ' = κ, 𝔪₃' = −(Γ × Λᵀ N)₃.
     """
-    theta, mm3 = z[2], z[3]
-    a, ok, det = _newton(lambda a: planar_residual(a, tube, k, Nc, theta, mm3, inextensible), guess)
+    theta = z[2]
     Omega, Gamma = planar_strain_vectors(a, inextensible)
     R = rot2(theta)
     nb = R.T @ Nc
     dr = R @ Gamma[:2]
     dmm = -(Gamma[0] * nb[1] - Gamma[1] * nb[0])
-    return jnp.array([dr[0], dr[1], Omega[2], dmm]), a, ok, det
+    return jnp.array([dr[0], dr[1], Omega[2], dmm])
+
+
+@partial(jax.jit, static_argnames=("inextensible", "fast"))
+def planar_rhs(tube, k, Nc, z, guess, inextensible: bool, fast: bool = False):
+    """Right-hand side of the planar reduced ODE (waves.md (2.8)) and the strains used.
+
+    z = (x, y, θ, 𝔪₃) in (m, m, rad, N m); returns (dz/dξ, a, converged, det). With
+    ``fast`` three unrolled Newton steps from ``guess`` are taken and ``converged`` is the
+    last relative step (check it is at round-off); otherwise Newton runs to convergence.
+    """
+    theta, mm3 = z[2], z[3]
+
+    def fun(a):
+        return planar_residual(a, tube, k, Nc, theta, mm3, inextensible)
+
+    a, ok, det = _newton_unrolled(fun, guess) if fast else _newton(fun, guess)
+    return planar_derivative(tube, Nc, z, a, inextensible), a, ok, det
 
 
 # --------------------------------------------------------------------------------------------
@@ -231,6 +291,25 @@ def spatial_strains(tube, k, Nc, Lam, mm, guess):
 # pointwise fields and first integrals
 
 
+def bucketed(fn, *arrays, **static):
+    """Call a jitted ``fn(*arrays)`` with the leading axis padded to a power of two (≥ 512).
+
+    Padding repeats the last sample; outputs are sliced back. Keeps the number of distinct
+    shapes, hence of XLA compilations, small when profiles of many lengths are sampled.
+    """
+    import numpy as np
+
+    n = int(np.shape(arrays[0])[0])
+    m = max(512, 1 << max(n - 1, 1).bit_length())
+    padded = [
+        jnp.asarray(np.concatenate([a, np.repeat(np.asarray(a)[-1:], m - n, axis=0)]))
+        for a in map(np.asarray, arrays)
+    ]
+    out = fn(*padded, **static)
+    return jax.tree_util.tree_map(lambda v: np.asarray(v)[:n], out)
+
+
+@jax.jit
 def pointwise_fields(tube, k: WaveConstants, Omega, Gamma):
     """Fields at strains (Ω, Γ) (vectorised over leading axes): dict of arrays, SI.
 
