@@ -143,12 +143,16 @@ def parameter_error(exc: pydantic.ValidationError) -> ParameterError:
     if isinstance(cause, ConsistencyError):
         name = cause.key if not loc else f"{_key(loc)}.{cause.key}"
         name = re.sub(r"\.\[", "[", name)
-        return ParameterError(name, cause.allowed + more, cause.got)
-    no_got = ("extra_forbidden", "missing", "literal_error")
-    got = err.get("input") if err["type"] not in no_got else None
-    if isinstance(got, dict):
-        got = None
-    return ParameterError(_key(loc) or "case", _allowed(err, loc) + more, got)
+        out = ParameterError(name, cause.allowed, cause.got)
+    else:
+        no_got = ("extra_forbidden", "missing", "literal_error")
+        got = err.get("input") if err["type"] not in no_got else None
+        if isinstance(got, dict):
+            got = None
+        out = ParameterError(_key(loc) or "case", _allowed(err, loc), got)
+    if more:
+        out.args = (str(out) + more,)
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -310,8 +314,9 @@ class Case(CaseModel):
         for part in key.split("."):
             m = _INDEXED.match(part)
             name, index = (m.group(1), int(m.group(2))) if m else (part, None)
-            if not hasattr(obj, "model_fields") or name not in obj.model_fields:
-                valid = list(getattr(obj, "model_fields", {}))
+            fields = type(obj).model_fields if isinstance(obj, Section) else {}
+            if name not in fields:
+                valid = list(fields)
                 close = difflib.get_close_matches(name, valid, n=1)
                 hint = f"; did you mean {close[0]!r}?" if close else ""
                 raise ParameterError(key, f"unknown case key{hint}")

@@ -103,13 +103,20 @@ def case_attributes(case: Case) -> dict:
     }
 
 
+def default_engine(case: Case) -> Engine:
+    """The simulator's :class:`Engine` for ``case`` (:func:`flexitube.case.build.engine`)."""
+    from flexitube.case.build import engine
+
+    return engine(case)
+
+
 def run_case(case, out=None, *, progress: Callable[[float, float], None] | None = None,
              engine: Engine | None = None) -> RunResult:
     """Run a case and write its results directory; returns a :class:`RunResult`.
 
     ``out`` overrides the results directory (default: ``case.results_dir()``). ``progress``
     is called as ``progress(t, t_end)`` (s) after every chunk. ``engine`` defaults to
-    :func:`flexitube.case.build.engine` (the nonlinear simulator). On an exception
+    :func:`default_engine` (the nonlinear simulator). On an exception
     (including Ctrl-C) the results file keeps every chunk written so far and is marked
     ``interrupted``/``failed``; the exception propagates.
     """
@@ -123,9 +130,7 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
     (directory / "case.toml").write_text(case.text, encoding="utf-8")
     (directory / "resolved.toml").write_text(case.to_toml(), encoding="utf-8")
     if engine is None:
-        from flexitube.case.build import engine as build_engine
-
-        engine = build_engine(case)
+        engine = default_engine(case)
     start = _time.perf_counter()
     attrs = {**case_attributes(case), **engine.attrs}
     path = directory / RESULTS_FILE

@@ -334,7 +334,7 @@ class CrossSectionSection(Section):
         return self
 
 
-EndKind = Literal["clamped", "pinned", "free"]
+EndKind = Literal["clamped", "pinned", "free", "clamped-sliding", "pinned-sliding"]
 
 
 class BoundarySection(Section):
@@ -345,7 +345,8 @@ class BoundarySection(Section):
         "identified (an infinite tube of period L). ring: a closed loop of circumference L."
     )
     start: EndKind = field(
-        "clamped", "", "Support at s = 0 (the inlet when fluid flows through). (open)"
+        "clamped", "", "Support at s = 0 (the inlet when fluid flows through). -sliding: "
+        "free to slide along the reference axis (initial.direction). (open)"
     )
     end: EndKind = field(
         "free", "", "Support at s = L (the outlet: free = discharging into the surroundings "

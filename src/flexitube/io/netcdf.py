@@ -126,6 +126,9 @@ class ResultsWriter:
         v = ds.createVariable(coord, "f8", (dim,))
         v[:] = values
         v.setncatts(attributes(coord))
+        # CF: auxiliary coordinates not attached to any variable are listed globally
+        listed = ds.getncattr("coordinates").split() if "coordinates" in ds.ncattrs() else []
+        ds.setncattr("coordinates", " ".join([*listed, coord]))
 
     # -- appending ----------------------------------------------------------------------------
 

@@ -120,6 +120,11 @@ window.onkeydown=e=>{if(e.key===" "){e.preventDefault();setPlaying(!playing);}
   if(e.key==="ArrowRight"){frame=Math.min(F-1,frame+1);draw();}
   if(e.key==="ArrowLeft"){frame=Math.max(0,frame-1);draw();}};
 window.onresize=draw;
-frame=F-1; draw();
+// the address may pick the view: view.html#frame=0&yaw=-0.6&pitch=0.45&zoom=1&play=1
+const H=new URLSearchParams(location.hash.slice(1));
+frame=H.has("frame")?Math.max(0,Math.min(F-1,parseInt(H.get("frame"))||0)):F-1;
+for(const k of ["yaw","pitch","zoom"])if(H.has(k)&&isFinite(parseFloat(H.get(k))))cam[k]=parseFloat(H.get(k));
+draw();
+if(H.get("play")==="1")setPlaying(true);
 </script></body></html>
 """

@@ -8,11 +8,12 @@ Method (documented in docs/user/results.md):
 
 1. The displacement d(t) (m) is projected on its principal direction over the last half of the
    run, giving a scalar signal y(t) (a whirling motion has equal amplitude in any direction).
-2. Frequency f (Hz): from the zero crossings of y minus its linear trend over the last half,
-   located by linear interpolation: f = (crossings − 1) / (2 × their time span).
+2. Frequency f (Hz): from the extremes of y between the zero crossings of y minus its linear
+   trend over the last half: f = (extremes − 1) / (2 × their time span).
 3. Amplitude a (m): half the peak-to-peak range of y over the last analysis window (the last
    quarter of the run, at least three periods, at most half). Growth rate σ (1/s):
-   least-squares slope of log(peak |y − trend|) against time over the same window.
+   least-squares slope of log a_k against time over the same window, a_k half the jump
+   between consecutive extremes (free of a slow offset).
 4. Classification, with w the window length:
    * non-finite values → ``failed``; |d| > 100 L → ``diverged`` (blow-up);
    * oscillatory (≥ 4 crossings in the last half): σ w > 0.2 → ``fluttering`` (growing);
@@ -70,20 +71,25 @@ def _crossings(t, y):
     return t[idx] + frac * (t[idx + 1] - t[idx])
 
 
-def _peaks(t, y):
-    """Local maxima of |y|: (times, values) of each half-cycle's largest |y|."""
-    a = np.abs(y)
-    s = np.signbit(y)
-    bounds = np.concatenate([[0], np.nonzero(s[1:] != s[:-1])[0] + 1, [len(y)]])
-    tp, ap = [], []
+def _extremes(t, y, osc):
+    """Times and raw values of y at the extreme of each complete half-cycle of ``osc``
+    (y minus its trend; the first and last, cut by the window, are dropped)."""
+    s = np.signbit(osc)
+    bounds = np.nonzero(s[1:] != s[:-1])[0] + 1
+    te, ve = [], []
     for i0, i1 in zip(bounds[:-1], bounds[1:], strict=True):
-        if i1 - i0 < 1:
-            continue
-        j = i0 + int(np.argmax(a[i0:i1]))
-        tp.append(t[j])
-        ap.append(a[j])
-    # the first and last half-cycles are cut by the window: drop them
-    return np.array(tp[1:-1]), np.array(ap[1:-1])
+        j = i0 + int(np.argmax(np.abs(osc[i0:i1])))
+        tj, vj = t[j], y[j]
+        if 0 < j < len(y) - 1:  # parabola through three samples: the extreme between them
+            y0, y1, y2 = y[j - 1], y[j], y[j + 1]
+            den = y0 - 2 * y1 + y2
+            if den != 0:
+                delta = float(np.clip(0.5 * (y0 - y2) / den, -0.5, 0.5))
+                step = t[j + 1] - t[j] if delta > 0 else t[j] - t[j - 1]
+                tj, vj = tj + delta * step, y1 - 0.25 * (y0 - y2) * delta
+        te.append(tj)
+        ve.append(vj)
+    return np.array(te), np.array(ve)
 
 
 def _fmt(x: float) -> str:
@@ -131,7 +137,15 @@ def analyse_motion(time, displacement, *, length: float = 1.0, node: int | None 
     cross = _crossings(th, osc)
     oscillatory = len(cross) >= 4 and np.ptp(osc) > 2 * noise
     span = t[-1] - t[0]
-    freq = (len(cross) - 1) / (2 * (cross[-1] - cross[0])) if oscillatory else None
+    freq = None
+    if oscillatory:
+        # extremes are spaced by half periods even when the oscillation grows or decays
+        # (their phase shift atan(σ/ω) is the same for all), unlike trend-biased crossings
+        te, ve = _extremes(th, yh, osc)
+        if len(te) >= 3:
+            freq = (len(te) - 1) / (2 * (te[-1] - te[0]))
+        else:
+            freq = (len(cross) - 1) / (2 * (cross[-1] - cross[0]))
     window = max(0.25 * span, 3.0 / freq) if freq else 0.25 * span
     window = min(window, 0.5 * span)
     last = t >= t[-1] - window
@@ -141,10 +155,13 @@ def analyse_motion(time, displacement, *, length: float = 1.0, node: int | None 
     amp0 = 0.5 * float(np.ptp(y[first]))
     deflection = float(np.linalg.norm(d[last].mean(axis=0)))
     if oscillatory:
-        in_window = th >= t[-1] - window
-        tp, ap = _peaks(th[in_window], osc[in_window])
-        ok = ap > noise
-        sigma = float(np.polyfit(tp[ok], np.log(ap[ok]), 1)[0]) if ok.sum() >= 3 else 0.0
+        # half the jump between consecutive extremes: an amplitude free of any slow offset
+        a_k = 0.5 * np.abs(np.diff(ve))
+        t_k = 0.5 * (te[1:] + te[:-1])
+        use = (t_k >= t[-1] - window) & (a_k > noise)
+        if use.sum() < 3:
+            use = a_k > noise
+        sigma = float(np.polyfit(t_k[use], np.log(a_k[use]), 1)[0]) if use.sum() >= 3 else 0.0
         change = sigma * window
         f = _fmt(freq)
         if change > 0.2:

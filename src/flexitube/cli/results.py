@@ -1,0 +1,119 @@
+"""``flexitube plot | animate | view | vtk RESULTS``: pictures and exports of a results file.
+
+These commands only read results (a results directory or its ``results.nc``), so figures can
+be redone without rerunning anything, also while a run is still writing the file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from flexitube.errors import ParameterError
+
+RESULTS_HELP = "Results directory (or its results.nc file)."
+
+
+def _out_path(results: Path, out: Path | None, default_name: str) -> Path:
+    if out is not None:
+        return out
+    base = results if results.is_dir() else results.parent
+    return base / default_name
+
+
+def _echo_written(path: Path) -> None:
+    typer.echo(f"wrote {path}")
+
+
+def plot(
+    results: Annotated[Path, typer.Argument(help=RESULTS_HELP)],
+    what: Annotated[
+        str, typer.Option("--what", "-w", help="tip | energy | spacetime | snapshots")
+    ] = "tip",
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out", "-o", help="Image file (.png, .pdf, .svg); default RESULTS/<what>.png."
+        ),
+    ] = None,
+    dpi: Annotated[int, typer.Option(min=20, max=1200, help="Resolution of raster images.")] = 120,
+) -> None:
+    """Plot a run: tip motion, energy budget, space–time map or snapshots of the tube."""
+    from flexitube.io.netcdf import load
+    from flexitube.viz.plots import KINDS, save_figure
+
+    if what not in KINDS:
+        raise ParameterError("--what", f"must be one of {', '.join(KINDS)}", what)
+    target = _out_path(results, out, f"{what}.png")
+    if target.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise ParameterError("--out", "must end in .png, .pdf or .svg", str(target))
+    ds = load(results)
+    _echo_written(save_figure(ds, target, what, dpi=dpi))
+
+
+def animate(
+    results: Annotated[Path, typer.Argument(help=RESULTS_HELP)],
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            "-o",
+            help=".gif or .mp4 (MP4 needs imageio-ffmpeg); default RESULTS/animation.gif.",
+        ),
+    ] = None,
+    fps: Annotated[int, typer.Option(min=1, max=120, help="Frames per second.")] = 20,
+    frames: Annotated[
+        int, typer.Option(min=2, max=5000, help="Number of frames (saved states are subsampled).")
+    ] = 150,
+) -> None:
+    """Animate a run (side view in the plane of motion) as a GIF or MP4."""
+    from flexitube.io.netcdf import load
+    from flexitube.viz.animate import animate as make
+
+    target = _out_path(results, out, "animation.gif")
+    if target.suffix.lower() not in (".gif", ".mp4"):
+        raise ParameterError("--out", "must end in .gif or .mp4", str(target))
+    ds = load(results)
+    _echo_written(make(ds, target, fps=fps, max_frames=frames))
+
+
+def view(
+    results: Annotated[Path, typer.Argument(help=RESULTS_HELP)],
+    out: Annotated[
+        Path | None, typer.Option("--out", "-o", help="HTML file; default RESULTS/view.html.")
+    ] = None,
+    frames: Annotated[int, typer.Option(min=2, max=20000, help="Number of frames kept.")] = 300,
+) -> None:
+    """Write a self-contained interactive HTML page: 3D tube, time slider, play, rotate."""
+    from flexitube.io.netcdf import load
+    from flexitube.viz.viewer import write_viewer
+
+    target = _out_path(results, out, "view.html")
+    if target.suffix.lower() not in (".html", ".htm"):
+        raise ParameterError("--out", "must end in .html", str(target))
+    ds = load(results)
+    path = write_viewer(ds, target, max_frames=frames)
+    _echo_written(path)
+    typer.echo(f"open it in a browser: file://{path.resolve()}")
+
+
+def vtk(
+    results: Annotated[Path, typer.Argument(help=RESULTS_HELP)],
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            "-o",
+            help="Directory for the .vtp files; default RESULTS/vtk (index: tube.pvd beside it).",
+        ),
+    ] = None,
+) -> None:
+    """Export a run as a VTK time series (tube.pvd + vtk/*.vtp) for ParaView."""
+    from flexitube.io.netcdf import load
+    from flexitube.io.vtk import write_vtk
+
+    directory = _out_path(results, out, "vtk")
+    ds = load(results)
+    _echo_written(write_vtk(ds, directory, pvd=directory.parent / "tube.pvd"))

@@ -1,0 +1,254 @@
+"""``flexitube run | modes | critical | check | demo``: commands that take a case file.
+
+``run`` simulates with a progress bar (simulated time, ETA) and ends with a summary of what
+happened (stable, oscillating, fluttering at f Hz, diverged); results are written as the run
+goes. ``modes`` and ``critical`` linearise the case about its equilibrium. ``check`` validates
+a case file. ``demo`` runs the garden hose of the README. Bad input: one line, exit code 2.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from flexitube.errors import ParameterError
+
+CASE_HELP = "Case file (TOML, SI units; see docs/reference/case-file.md)."
+
+
+def _console(stderr: bool = True):
+    from rich.console import Console
+
+    return Console(stderr=stderr, highlight=False)
+
+
+def _progress(console, name: str, t_end: float):
+    from rich.progress import (
+        BarColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    progress = Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("t = {task.completed:.4g} / {task.total:.4g} s"),
+        TextColumn("elapsed"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=False,
+    )
+    task = progress.add_task(name, total=t_end)
+    return progress, task
+
+
+def execute(case, out: Path | None, *, quiet: bool = False, engine=None):
+    """Run a case with the progress bar and summary of ``flexitube run``; returns RunResult."""
+    from flexitube.case.runner import as_case, run_case
+
+    case = as_case(case)
+    console = _console()
+    state = {"progress": None}
+
+    def progress(t: float, t_end: float) -> None:
+        if state["progress"] is None:  # start the bar at the first chunk (after compilation)
+            p, task = _progress(console, case.name, t_end)
+            p.start()
+            state["progress"], state["task"] = p, task
+        state["progress"].update(state["task"], completed=min(t, t_end))
+
+    if not quiet:
+        console.print(f"[bold]flexitube run[/bold] {case.name}: compiling and starting …")
+    try:
+        result = run_case(case, out, progress=None if quiet else progress, engine=engine)
+    except KeyboardInterrupt:
+        where = case.results_dir(out)
+        console.print(f"interrupted: the results saved so far are in {where}")
+        raise typer.Exit(130) from None
+    finally:
+        if state["progress"] is not None:
+            state["progress"].stop()
+    _report(result, case, quiet)
+    return result
+
+
+def _report(result, case, quiet: bool) -> None:
+    summary = result.summary.message if result.summary is not None else "no saved states"
+    if quiet:
+        typer.echo(summary)
+        return
+    from rich.table import Table
+
+    table = Table(show_header=False, box=None, pad_edge=False)
+    table.add_column(style="bold")
+    table.add_column(overflow="fold")  # long paths are folded, never cut
+    table.add_row("case", case.title or case.name)
+    table.add_row("status", result.status)
+    table.add_row("summary", summary)
+    table.add_row("saved", f"{result.saved_states} states, wall time {result.wall_time:.1f} s")
+    table.add_row("results", str(result.results))
+    if result.vtk is not None:
+        table.add_row("ParaView", str(result.vtk))
+    table.add_row(
+        "next",
+        f"flexitube plot {result.directory} --what snapshots  |  flexitube view {result.directory}",
+    )
+    _console(stderr=False).print(table)
+
+
+def run(
+    case: Annotated[Path, typer.Argument(help=CASE_HELP)],
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            "--out",
+            "-o",
+            help="Results directory (default: output.directory or results/<case name>).",
+        ),
+    ] = None,
+    quiet: Annotated[
+        bool,
+        typer.Option("--quiet", "-q", help="No progress bar; print only the one-line summary."),
+    ] = False,
+) -> None:
+    """Simulate a case; results (netCDF, optional VTK) are written as the run goes."""
+    from flexitube.case import Case
+
+    result = execute(Case.from_toml(case), out, quiet=quiet)
+    if result.status != "completed":
+        raise typer.Exit(1)
+
+
+def check(
+    case: Annotated[Path, typer.Argument(help=CASE_HELP)],
+    resolved: Annotated[
+        bool, typer.Option("--resolved", help="Print the case with every default filled in.")
+    ] = False,
+) -> None:
+    """Validate a case file (unknown keys, types, ranges, consistency) and describe it."""
+    from flexitube.case import Case
+
+    c = Case.from_toml(case)
+    if resolved:
+        typer.echo(c.to_toml(), nl=False)
+        return
+    g = c.dimensionless()
+    typer.echo(f"{case}: valid. {c.title or c.name}")
+    typer.echo(
+        f"  β = {g['beta']:.4g}, u = {g['u']:.4g}, γ = {g['gamma']:.4g} "
+        f"(Païdoussis' groups), time scale L²√((M+m)/EI) = {g['time_scale']:.4g} s"
+    )
+
+
+def _modes_json(result) -> str:
+    return json.dumps(result.to_dict(), indent=2, allow_nan=True)
+
+
+def modes(
+    case: Annotated[Path, typer.Argument(help=CASE_HELP)],
+    count: Annotated[
+        int | None,
+        typer.Option(
+            "--count", "-n", min=1, max=1000, help="Number of modes (default: modes.count)."
+        ),
+    ] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Eigenvalues of the case linearised about its equilibrium (least stable first)."""
+    from flexitube.case import Case
+    from flexitube.case.build import linear_modes
+
+    c = Case.from_toml(case)
+    result = linear_modes(c, count=count)
+    if as_json:
+        typer.echo(_modes_json(result))
+        return
+    from rich.table import Table
+
+    table = Table(title=f"{c.title or c.name}: modes about the equilibrium")
+    for col in ("#", "frequency (Hz)", "growth rate (1/s)", "damping ratio", "kind"):
+        table.add_column(col, justify="right")
+    for i, m in enumerate(result.modes):
+        table.add_row(
+            str(i + 1),
+            f"{m['frequency_hz']:.5g}",
+            f"{m['growth_rate']:.4g}",
+            f"{m['damping_ratio']:.4g}",
+            m["kind"],
+        )
+    console = _console(stderr=False)
+    console.print(table)
+    console.print(result.verdict)
+
+
+def critical(
+    case: Annotated[Path, typer.Argument(help=CASE_HELP)],
+    param: Annotated[
+        str | None,
+        typer.Option(
+            "--param",
+            "-p",
+            help="Dotted case key to vary, e.g. fluid.speed (default: critical.param).",
+        ),
+    ] = None,
+    low: Annotated[float | None, typer.Option(help="Lower end of the search interval.")] = None,
+    high: Annotated[float | None, typer.Option(help="Upper end of the search interval.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+) -> None:
+    """Critical value of a case parameter: where the equilibrium first loses stability."""
+    from flexitube.case import Case
+    from flexitube.case.build import critical_value
+
+    c = Case.from_toml(case)
+    key = param or c.critical.param
+    c.numeric(key)  # a numeric key, or a one-line error
+    for name, v in (("--low", low), ("--high", high)):
+        if v is not None and not math.isfinite(v):
+            raise ParameterError(name, "must be a finite number", v)
+    result = critical_value(c, key, low=low, high=high)
+    if as_json:
+        typer.echo(json.dumps(result.to_dict(), indent=2, allow_nan=True))
+        return
+    typer.echo(result.message)
+
+
+def demo(
+    out: Annotated[Path, typer.Option("--out", "-o", help="Results directory.")] = Path(
+        "results/demo"
+    ),
+    elements: Annotated[
+        int | None, typer.Option(min=4, max=400, help="Override the number of elements.")
+    ] = None,
+    duration: Annotated[
+        float | None, typer.Option(min=0.01, help="Override the simulated time (s).")
+    ] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
+) -> None:
+    """Run the garden-hose demo: results, a figure, an animation and the HTML viewer."""
+    from flexitube.case.demo import demo_case
+    from flexitube.io.netcdf import load
+    from flexitube.viz.animate import animate as make_animation
+    from flexitube.viz.plots import save_figure
+    from flexitube.viz.viewer import write_viewer
+
+    c = demo_case(elements=elements, duration=duration)
+    result = execute(c, out, quiet=quiet)
+    ds = load(result.results)
+    written = [
+        save_figure(ds, out / "snapshots.png", "snapshots"),
+        save_figure(ds, out / "tip.png", "tip"),
+        make_animation(ds, out / "animation.gif"),
+        write_viewer(ds, out / "view.html"),
+    ]
+    for path in written:
+        typer.echo(f"wrote {path}")
+    if result.status != "completed":
+        raise typer.Exit(1)

@@ -1,0 +1,193 @@
+"""Case files: validation messages (one line naming the key), defaults, model objects, TOML."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from flexitube import Tube
+from flexitube.case import Case
+from flexitube.case.schema import SECTIONS
+from flexitube.errors import ParameterError
+from flexitube.model import ConstantArea, CustomArea, ExponentialArea, StrainArea
+
+
+def error(data) -> str:
+    with pytest.raises(ParameterError) as info:
+        Case.from_dict(data)
+    msg = str(info.value)
+    assert "\n" not in msg
+    return msg
+
+
+@pytest.mark.parametrize(
+    ("data", "expected"),
+    [
+        ({"tube": {"inner_radius": 0.012}},
+         "tube.inner_radius: must be < tube.outer_radius (0.011 m), got 0.012"),
+        ({"tube": {"inner_radus": 0.012}},
+         "tube.inner_radus: unknown key; did you mean 'inner_radius'?"),
+        ({"tubes": {}}, "tubes: unknown key; did you mean 'tube'?"),
+        ({"discretization": {"elements": 10}},
+         "discretization: unknown key; did you mean 'discretisation'?"),
+        ({"tube": {"gravity": [0, 0, -9.81]}},
+         "tube.gravity: unknown key here; did you mean loads.gravity?"),
+        ({"tube": {"length": "2"}}, "tube.length: must be a number in m, got '2'"),
+        ({"tube": {"length": True}}, "tube.length: must be a number in m, got True"),
+        ({"tube": {"length": -1.0}}, "tube.length: must be > 0 m, got -1.0"),
+        ({"tube": {"youngs_modulus": 0}}, "tube.youngs_modulus: must be > 0 Pa, got 0"),
+        ({"discretisation": {"elements": 1}}, "discretisation.elements: must be >= 2, got 1"),
+        ({"discretisation": {"elements": 10.5}},
+         "discretisation.elements: must be an integer, got 10.5"),
+        ({"boundary": {"start": "clampd"}},
+         "boundary.start: must be one of 'clamped', 'pinned', 'free', 'clamped-sliding', "
+         "'pinned-sliding', got 'clampd' (did you mean 'clamped'?)"),
+        ({"loads": {"gravity": [0, -9.81]}},
+         "loads.gravity: must be a list of 3 numbers [x, y, z] (unit: m/s^2), got [0, -9.81]"),
+        ({"loads": {"point": [{"forse": [1, 0, 0]}]}},
+         "loads.point[0].forse: unknown key; did you mean 'force'?"),
+        ({"loads": {"point": [{"s": 2.0}]}},
+         "loads.point[0].s: must be in [0, tube.length] = [0, 1] m, got 2.0"),
+        ({"loads": {"point": [{"start": 1.0, "stop": 0.5}]}},
+         "loads.point[0].stop: must be > start (1 s), got 0.5"),
+        ({"fluid": {"speed": 3.0, "flux": 1e-3}},
+         "fluid.flux: give either fluid.speed or fluid.flux, not both"),
+        ({"fluid": {"speed": [[0.0, 1.0], [0.0, 2.0]]}},
+         "fluid.speed: must be a number or a list of [time (s), value] pairs with increasing "
+         "times (unit: m/s), got [[0.0, 1.0], [0.0, 2.0]]"),
+        ({"fluid": {"speed": 2.0}, "boundary": {"flow": "closed"}},
+         'fluid.speed: must be 0 with boundary.flow = "closed", got 2.0'),
+        ({"tube": {"inner_radius": 0.0}},
+         "tube.inner_radius: must be > 0 when fluid.density > 0 (set fluid.density = 0 for an "
+         "empty or solid tube), got 0.0"),
+        ({"tube": {"shear_modulus": 1e6, "youngs_modulus": 5e6}},
+         "tube.shear_modulus: must be in [E/3, ∞) = [1.66667e+06, ∞) Pa (Poisson's ratio in "
+         "(-1, 0.5]); it implies ν = 1.5, got 1000000.0"),
+        ({"tube": {"shear_modulus": 2e6, "poisson_ratio": 0.3}},
+         "tube.poisson_ratio: give either tube.shear_modulus or tube.poisson_ratio, not both"),
+        ({"tube": {"bending_stiffness": 1.0}},
+         'tube.bending_stiffness: only used with tube.section = "properties"'),
+        ({"tube": {"section": "properties", "bending_stiffness": [1.0, -2.0, 1.0],
+                   "shear_stiffness": 1e3, "mass_per_length": 0.2, "rotary_inertia": 0.0,
+                   "flow_area": 1e-4}},
+         "tube.bending_stiffness: every component must be > 0, got [1.0, -2.0, 1.0]"),
+        ({"tube": {"section": "properties", "bending_stiffness": 1.0}},
+         'tube.shear_stiffness: required with tube.section = "properties"'),
+        ({"cross_section": {"a_stretch": -1.0}},
+         'cross_section.a_stretch: only used with cross_section.law = "strain" or '
+         '"exponential", got -1.0'),
+        ({"cross_section": {"law": "custom"}},
+         'cross_section.function: required with law = "custom": "module:function" or '
+         '"file.py:function"'),
+        ({"boundary": {"topology": "ring", "end": "pinned"}},
+         'boundary.end: not used with boundary.topology = "ring"'),
+        ({"initial": {"normal": [2.0, 0.0, 0.0]}},
+         "initial.normal: must not be parallel to initial.direction, got [2.0, 0.0, 0.0]"),
+        ({"initial": {"shape": "wave"}},
+         'initial.shape: "wave" needs boundary.topology = "periodic" or "ring", got \'wave\''),
+        ({"output": {"fields": ["presure"]}},
+         "output.fields: unknown result variable 'presure' (did you mean 'pressure'?)"),
+        ({"output": {"every": 2.0}}, "output.every: must be <= run.duration (1 s), got 2.0"),
+        ({"integrator": {"time_step": 0.01}, "output": {"every": 0.001}},
+         "output.every: must be >= integrator.time_step (0.01 s), got 0.001"),
+        ({"tube": 3}, "tube: must be a table ([tube]), got 3"),
+    ],
+)
+def test_one_line_error_names_the_key(data, expected):
+    assert error(data) == expected
+
+
+def test_several_errors_are_counted():
+    msg = error({"tube": {"length": -1.0, "outer_radius": -1.0}})
+    assert msg.startswith("tube.length: must be > 0 m, got -1.0") and "(and 1 more)" in msg
+
+
+def test_invalid_toml_is_one_line(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text("[tube]\nlength = = 1\n")
+    with pytest.raises(ParameterError, match=r"bad.toml: invalid TOML: .*line 2"):
+        Case.from_toml(p)
+    with pytest.raises(ParameterError, match="CASE: file not found"):
+        Case.from_toml(tmp_path / "missing.toml")
+
+
+def test_every_key_documents_unit_and_description():
+    for section, model in SECTIONS.items():
+        for name, info in model.model_fields.items():
+            assert info.description, f"{section}.{name} lacks a description"
+            assert "unit" in (info.json_schema_extra or {}), f"{section}.{name} lacks a unit"
+
+
+def test_defaults_build_the_hollow_circular_tube():
+    case = Case.from_dict({})
+    tube = case.tube_model()
+    ro, ri, E = 0.011, 0.008, 5e6
+    EI = E * math.pi * (ro**4 - ri**4) / 4
+    assert np.allclose(tube.bending_stiffness, [EI / 1.5, EI, EI])  # G = E/3 (ν = 0.5)
+    assert tube.mass_per_length == pytest.approx(1200 * math.pi * (ro**2 - ri**2))
+    assert isinstance(tube.area_law, ConstantArea)
+    assert tube.area_law.A0 == pytest.approx(math.pi * ri**2)
+    ref = Tube.hollow_circular(inner_radius=ri, outer_radius=ro, youngs_modulus=E,
+                               wall_density=1200.0, fluid_density=1000.0)
+    assert np.allclose(tube.shear_stiffness, ref.shear_stiffness)
+
+
+def test_properties_section_and_area_laws(tmp_path):
+    base = {"tube": {"section": "properties", "bending_stiffness": [1.0, 2.0, 3.0],
+                     "shear_stiffness": 1e4, "mass_per_length": 0.3, "rotary_inertia": 1e-5,
+                     "flow_area": 1e-4}}
+    tube = Case.from_dict(base).tube_model()
+    assert np.allclose(tube.bending_stiffness, [1, 2, 3])
+    assert np.allclose(tube.shear_stiffness, 1e4)
+    strain = Case.from_dict({**base, "cross_section": {"law": "strain", "a_stretch": -1.0,
+                                                        "a_curvature": -0.5}})
+    law = strain.tube_model().area_law
+    assert isinstance(law, StrainArea) and law.a_curvature == -0.5
+    expo = Case.from_dict({"cross_section": {"law": "exponential", "a_curvature": -0.2}})
+    assert isinstance(expo.tube_model().area_law, ExponentialArea)
+    (tmp_path / "law.py").write_text(
+        "import jax.numpy as jnp\n"
+        "def area(dOmega, Gamma, A0):\n"
+        "    return A0 * jnp.exp(-0.3 * (dOmega[..., 1]**2 + dOmega[..., 2]**2))\n"
+    )
+    case_file = tmp_path / "c.toml"
+    case_file.write_text('[cross_section]\nlaw = "custom"\nfunction = "law.py:area"\n')
+    custom = Case.from_toml(case_file).tube_model().area_law
+    assert isinstance(custom, CustomArea)
+    assert float(custom(np.zeros(3), np.array([1.0, 0, 0]))) == pytest.approx(custom.A0)
+    case_file.write_text('[cross_section]\nlaw = "custom"\nfunction = "nope.py:area"\n')
+    with pytest.raises(ParameterError, match=r"^cross_section.function: cannot load it"):
+        Case.from_toml(case_file).tube_model()
+
+
+def test_resolved_toml_round_trip_and_dotted_keys():
+    case = Case.from_dict({"title": "x", "loads": {"gravity": [0, 0, -9.81],
+                                                  "point": [{"force": [0, 1, 0],
+                                                             "stop": 0.1}]},
+                           "fluid": {"speed": [[0.0, 0.0], [1.0, 5.0]]}})
+    text = case.to_toml()
+    again = Case.from_dict(tomllib.loads(text))
+    assert again == case
+    assert case.get("loads.gravity[2]") == -9.81
+    assert case.get("loads.point[0].stop") == 0.1
+    changed = case.with_value("loads.gravity[2]", -1.0).with_value("tube.length", 2.0)
+    assert changed.loads.gravity == (0.0, 0.0, -1.0) and changed.tube.length == 2.0
+    assert case.loads.gravity[2] == -9.81  # the original is unchanged (immutable)
+    with pytest.raises(ParameterError, match=r"^fluid.sped: unknown case key; did you mean"):
+        case.get("fluid.sped")
+    with pytest.raises(ParameterError, match=r"^tube.length: must be > 0 m"):
+        case.with_value("tube.length", -3.0)
+    with pytest.raises(ParameterError, match="single numeric"):
+        case.numeric("boundary.start")
+
+
+def test_dimensionless_groups_of_the_default_hose():
+    g = Case.from_dict({"fluid": {"speed": 4.0}}).dimensionless()
+    ri, ro, E = 0.008, 0.011, 5e6
+    EI = E * math.pi * (ro**4 - ri**4) / 4
+    M, m = 1000 * math.pi * ri**2, 1200 * math.pi * (ro**2 - ri**2)
+    assert g["beta"] == pytest.approx(M / (M + m))
+    assert g["u"] == pytest.approx(4.0 * math.sqrt(M / EI))

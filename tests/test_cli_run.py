@@ -1,0 +1,142 @@
+"""The case and results commands: exit codes, one-line errors, files written, summaries.
+
+The simulator is replaced by the synthetic engine of ``_fake_results`` (a test fixture), so
+these tests check the command-line layer, not the physics.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import _fake_results as fake
+from flexitube.case import runner
+from flexitube.cli import run
+from flexitube.io.netcdf import load
+
+CASE = """\
+title = "cli hose"
+[fluid]
+speed = 5.0
+[run]
+duration = 2.0
+"""
+
+
+@pytest.fixture
+def case_file(tmp_path):
+    p = tmp_path / "hose.toml"
+    p.write_text(CASE)
+    return p
+
+
+@pytest.fixture
+def fake_engine(monkeypatch):
+    engines = []
+
+    def make(case, **kw):
+        e = fake.FakeEngine(t_end=case.run.duration, **kw)
+        engines.append(e)
+        return e
+
+    monkeypatch.setattr(runner, "default_engine", make)
+    return engines
+
+
+def test_run_writes_results_and_summarises(case_file, tmp_path, fake_engine, capsys):
+    out = tmp_path / "out"
+    assert run(["run", str(case_file), "--out", str(out)]) == 0
+    text = "".join(capsys.readouterr().out.split())  # undo the table's wrapping
+    assert "fluttering" in text and "2.5Hz" in text and "results.nc" in text
+    assert (out / "case.toml").read_text() == CASE
+    ds = load(out)
+    assert ds.attrs["status"] == "completed" and ds.attrs["summary_kind"] == "fluttering"
+    assert ds.attrs["summary_frequency_hz"] == pytest.approx(2.5, rel=1e-2)
+    assert ds.sizes["time"] == len(fake_engine[0].times)
+
+
+def test_quiet_prints_only_the_summary(case_file, tmp_path, fake_engine, capsys):
+    assert run(["run", str(case_file), "-o", str(tmp_path / "q"), "--quiet"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out.strip().startswith("fluttering") and len(captured.out.splitlines()) == 1
+    assert captured.err == ""
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("[tube]\ninner_radius = 0.012\n",
+         "flexitube: error: tube.inner_radius: must be < tube.outer_radius (0.011 m), got 0.012"),
+        ("[fluid]\nsped = 3\n", "flexitube: error: fluid.sped: unknown key; did you mean 'speed'?"),
+        ("[tube\n", "flexitube: error: "),
+    ],
+)
+def test_bad_case_is_one_line_exit_2(tmp_path, fake_engine, capsys, text, message):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    for command in (["run", str(p)], ["check", str(p)]):
+        assert run(command) == 2
+        err = capsys.readouterr().err
+        assert err.startswith(message) and err.count("\n") == 1 and "Traceback" not in err
+    assert not fake_engine  # nothing was simulated
+
+
+def test_missing_file_and_bad_options_exit_2(tmp_path, capsys):
+    assert run(["run", str(tmp_path / "none.toml")]) == 2
+    assert "CASE: file not found" in capsys.readouterr().err
+    assert run(["plot", str(tmp_path), "--dpi", "abc"]) == 2
+    assert "--dpi" in capsys.readouterr().err
+
+
+def test_interrupted_and_failed_runs(case_file, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(runner, "default_engine",
+                        lambda case: fake.FakeEngine(t_end=2.0, fail_after=2))
+    assert run(["run", str(case_file), "-o", str(tmp_path / "i")]) == 130
+    assert "interrupted" in capsys.readouterr().err
+    ds = load(tmp_path / "i")
+    assert ds.attrs["status"] == "interrupted" and ds.sizes["time"] == 20
+    monkeypatch.setattr(runner, "default_engine",
+                        lambda case: fake.FakeEngine(t_end=2.0, fail_after=1, failure="no"))
+    assert run(["run", str(case_file), "-o", str(tmp_path / "f"), "-q"]) == 1
+    assert load(tmp_path / "f").attrs["status"] == "failed"
+
+
+def test_check_describes_the_case(case_file, capsys):
+    assert run(["check", str(case_file)]) == 0
+    out = capsys.readouterr().out
+    assert "valid" in out and "β = 0.48" in out
+    assert run(["check", str(case_file), "--resolved"]) == 0
+    assert "[integrator]" in capsys.readouterr().out
+
+
+def test_results_commands(case_file, tmp_path, fake_engine, capsys):
+    out = tmp_path / "r"
+    assert run(["run", str(case_file), "-o", str(out), "-q"]) == 0
+    for what in ("tip", "energy", "spacetime", "snapshots"):
+        assert run(["plot", str(out), "--what", what]) == 0
+        assert (out / f"{what}.png").stat().st_size > 1000
+    assert run(["plot", str(out / "results.nc"), "-w", "tip", "-o", str(tmp_path / "t.svg")]) == 0
+    assert run(["animate", str(out), "--frames", "5"]) == 0
+    assert (out / "animation.gif").exists()
+    assert run(["view", str(out)]) == 0
+    assert (out / "view.html").exists()
+    assert run(["vtk", str(out)]) == 0
+    assert (out / "tube.pvd").exists()
+    capsys.readouterr()
+    assert run(["plot", str(out), "--what", "pressure"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "flexitube: error: --what: must be one of tip, energy, spacetime, snapshots, "
+        "got 'pressure'")
+    assert run(["animate", str(out), "-o", str(tmp_path / "a.avi")]) == 2
+    assert run(["view", str(tmp_path / "nowhere")]) == 2
+
+
+def test_plot_while_the_run_is_still_writing(tmp_path):
+    from flexitube.io.netcdf import ResultsWriter
+
+    w = ResultsWriter(tmp_path / "results.nc", static=fake.static(8),
+                      attrs={"tube_length": 1.0})
+    for chunk in fake.chunks(np.arange(0, 1, 0.05), 8, chunk=10):
+        w.append(chunk)
+    assert load(tmp_path).attrs["status"] == "running"
+    assert run(["plot", str(tmp_path), "--what", "snapshots"]) == 0

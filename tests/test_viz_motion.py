@@ -1,0 +1,76 @@
+"""Run summary: the tip-motion analysis on synthetic signals with known answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from flexitube.viz.motion import analyse_motion, monitored_node
+
+T = np.linspace(0.0, 10.0, 2001)  # 200 samples per second
+F = 3.2  # Hz
+W = 2 * np.pi * F
+
+
+def stuart_landau(t, a0, af, sigma):
+    """Envelope growing at rate σ from a₀ and saturating at a_f (closed form)."""
+    return af / np.sqrt(1 + (af**2 / a0**2 - 1) * np.exp(-2 * sigma * t))
+
+
+def test_limit_cycle_flutter_frequency_and_amplitude():
+    y = stuart_landau(T, 1e-3, 0.1, 1.5) * np.sin(W * T)
+    s = analyse_motion(T, y)
+    assert s.kind == "fluttering" and "limit cycle" in s.message
+    assert s.frequency == pytest.approx(F, rel=5e-3)
+    assert s.amplitude == pytest.approx(0.1, rel=1e-2)
+    assert f"{F:.3g} Hz" in s.message
+
+
+def test_growing_flutter_rate():
+    s = analyse_motion(T, 1e-4 * np.exp(0.4 * T) * np.sin(W * T))
+    assert s.kind == "fluttering" and "growing" in s.message
+    assert s.growth_rate == pytest.approx(0.4, rel=0.05)
+
+
+def test_decaying_oscillation_is_stable():
+    s = analyse_motion(T, 1e-2 * np.exp(-0.5 * T) * np.sin(W * T + 0.3))
+    assert s.kind == "stable"
+    assert s.growth_rate == pytest.approx(-0.5, rel=0.05)
+    assert s.frequency == pytest.approx(F, rel=5e-3)
+
+
+def test_neutral_oscillation_and_whirl_in_two_planes():
+    s = analyse_motion(T, 2e-3 * np.sin(W * T))
+    assert s.kind == "oscillating" and s.amplitude == pytest.approx(2e-3, rel=1e-3)
+    whirl = np.stack([0.07 * np.cos(W * T), 0.07 * np.sin(W * T), 0 * T], axis=1)
+    s = analyse_motion(T, whirl)
+    assert s.amplitude == pytest.approx(0.07, rel=1e-3)
+    assert s.frequency == pytest.approx(F, rel=5e-3)
+
+
+def test_static_divergence():
+    # logistic growth from 0.1 mm to a buckled deflection of 5 cm, with a small ripple
+    y = 0.05 / (1 + (0.05 / 1e-4 - 1) * np.exp(-3 * T))
+    s = analyse_motion(T, np.stack([0 * T, y, 0 * T], axis=1))
+    assert s.kind == "diverged" and s.deflection == pytest.approx(0.05, rel=1e-3)
+    assert "settled" in s.message
+    s = analyse_motion(T, 1e-4 * np.exp(0.8 * T))
+    assert s.kind == "diverged" and "still growing" in s.message
+
+
+def test_rest_blow_up_and_failure():
+    assert analyse_motion(T, 1e-14 * np.sin(37 * T)).kind == "stable"
+    assert analyse_motion(T, np.full_like(T, 1e-4)).kind == "stable"
+    blown = analyse_motion(T, np.exp(T), length=1.0)
+    assert blown.kind == "diverged" and "100 L" in blown.message
+    y = np.sin(W * T)
+    y[1500] = np.nan
+    failed = analyse_motion(T, y)
+    assert failed.kind == "failed" and "t = 7.5 s" in failed.message
+
+
+def test_monitored_node_is_the_one_moving_most():
+    pos = np.zeros((5, 4, 3))
+    pos[:, 2, 1] = np.arange(5) * 1e-3
+    pos[:, 3, 1] = np.arange(5) * 2e-3
+    assert monitored_node(pos) == 3
