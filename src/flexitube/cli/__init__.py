@@ -25,6 +25,12 @@ def _register() -> None:
 
     app.add_typer(stability.app, name="stability")
 
+    from flexitube.cli import results, simulation  # case files and results (issue 5)
+
+    for command in (simulation.run, simulation.modes, simulation.critical, simulation.check,
+                    simulation.demo, results.plot, results.animate, results.view, results.vtk):
+        app.command()(command)
+
 
 _register()
 
