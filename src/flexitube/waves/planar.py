@@ -214,25 +214,65 @@ class PlanarWave:
 
 def profile_from_samples(wave: PlanarWave, xi, s: dict) -> WaveProfile:
     """Build a :class:`WaveProfile` from sampled θ, x, y, κ, Γ (fields from the model)."""
-    tube, k = wave.tube, wave.constants
     n = xi.size
     Omega = np.zeros((n, 3))
     Omega[:, 2] = s["kappa"]
     Gamma = np.zeros((n, 3))
     Gamma[:, :2] = s["Gamma"]
-    f = reduced.bucketed(lambda O, G: reduced.pointwise_fields(tube, k, O, G), Omega, Gamma)
     th = np.asarray(s["theta"])
     c_, s_ = np.cos(th), np.sin(th)
     Lam = np.zeros((n, 3, 3))
     Lam[:, 0, 0], Lam[:, 0, 1], Lam[:, 1, 0], Lam[:, 1, 1], Lam[:, 2, 2] = c_, -s_, s_, c_, 1.0
-    Nc3 = np.array([wave.load[0], wave.load[1], 0.0])
-    if wave.inextensible:
+    position = np.stack([s["x"], s["y"], np.zeros(n)], axis=1)
+    shift = np.array([wave.shift[0], wave.shift[1], 0.0])
+    return build_profile(
+        wave.family,
+        wave.tube,
+        wave.constants,
+        xi,
+        position,
+        Lam,
+        Omega,
+        Gamma,
+        np.array([wave.load[0], wave.load[1], 0.0]),
+        wave.inextensible,
+        wavelength=wave.wavelength,
+        shift=shift,
+        parameters=wave.parameters,
+        angle=th,
+    )
+
+
+def build_profile(
+    family,
+    tube,
+    k,
+    xi,
+    position,
+    Lam,
+    Omega,
+    Gamma,
+    Nc3,
+    inextensible,
+    *,
+    wavelength,
+    shift,
+    parameters,
+    angle=None,
+) -> WaveProfile:
+    """:class:`WaveProfile` from sampled positions (n,3), frames Λ (n,3,3), strains (n,3).
+
+    Flow fields and constitutive n, m come from the model (:func:`reduced.pointwise_fields`);
+    for an inextensible tube n is the reaction T Γ + Λᵀ N of the force integral; first
+    integrals from the Lagrangian (:func:`reduced.first_integrals`).
+    """
+    f = reduced.bucketed(lambda O, G: reduced.pointwise_fields(tube, k, O, G), Omega, Gamma)
+    if inextensible:
         # n is the reaction of the constraint Γ = E1: the force integral n = TΛΓ + N.
         force = f["tension"][:, None] * Gamma + np.einsum("nji,j->ni", Lam, Nc3)
     else:
         force = f["n"]
     lam = np.linalg.norm(Gamma, axis=1)
-    position = np.stack([s["x"], s["y"], np.zeros(n)], axis=1)
     fi = reduced.bucketed(
         lambda *a: reduced.first_integrals(tube, k.c, *a),
         position,
@@ -244,21 +284,17 @@ def profile_from_samples(wave: PlanarWave, xi, s: dict) -> WaveProfile:
         -f["pressure"],
         force - f["n"],
     )
-    quat = np.stack([np.cos(th / 2), np.zeros(n), np.zeros(n), np.sin(th / 2)], axis=1)
-    shift = (
-        np.array([wave.shift[0], wave.shift[1], 0.0])
-        if math.isfinite(wave.wavelength)
-        else np.full(3, np.nan)
-    )
+    quat = matrix_to_quat(Lam)
+    curv = Omega[:, 2] if angle is not None else np.hypot(Omega[:, 1], Omega[:, 2])
     return WaveProfile(
-        family=wave.family,
+        family=family,
         xi=np.asarray(xi, float),
-        position=position,
+        position=np.asarray(position, float),
         quaternion=quat,
-        angle=th,
-        Omega=Omega,
-        Gamma=Gamma,
-        curvature=Omega[:, 2],
+        angle=None if angle is None else np.asarray(angle, float),
+        Omega=np.asarray(Omega, float),
+        Gamma=np.asarray(Gamma, float),
+        curvature=curv,
         stretch=lam,
         area=f["area"],
         volume_density=f["Q"],
@@ -271,15 +307,61 @@ def profile_from_samples(wave: PlanarWave, xi, s: dict) -> WaveProfile:
         tension=np.einsum("ni,ni->n", force, Gamma) / lam,
         first_integrals=fi,
         speed=float(k.c),
-        wavelength=float(wave.wavelength),
+        wavelength=float(wavelength),
         mass_flux=float(k.m0),
         bernoulli=float(k.PB),
         energy_flux=float(np.mean(fi["energy"])),
-        shift=shift,
-        load=Nc3,
+        shift=np.asarray(shift, float) if math.isfinite(wavelength) else np.full(3, np.nan),
+        load=np.asarray(Nc3, float),
         moment_integral=fi["moment"][0],
-        parameters=dict(wave.parameters),
+        parameters=dict(parameters),
     )
+
+
+def matrix_to_quat(R):
+    """Unit quaternions (w, x, y, z), w ≥ 0, of rotation matrices R (n,3,3) (Shepperd's method)."""
+    R = np.asarray(R, float)
+    n = R.shape[0]
+    q = np.zeros((n, 4))
+    tr = np.trace(R, axis1=1, axis2=2)
+    cand = np.stack([tr, R[:, 0, 0], R[:, 1, 1], R[:, 2, 2]], axis=1)
+    i = np.argmax(cand, axis=1)
+    for j in range(n):
+        r = R[j]
+        if i[j] == 0:
+            t = np.sqrt(1.0 + tr[j]) * 2
+            q[j] = [
+                0.25 * t,
+                (r[2, 1] - r[1, 2]) / t,
+                (r[0, 2] - r[2, 0]) / t,
+                (r[1, 0] - r[0, 1]) / t,
+            ]
+        elif i[j] == 1:
+            t = np.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2]) * 2
+            q[j] = [
+                (r[2, 1] - r[1, 2]) / t,
+                0.25 * t,
+                (r[0, 1] + r[1, 0]) / t,
+                (r[0, 2] + r[2, 0]) / t,
+            ]
+        elif i[j] == 2:
+            t = np.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2]) * 2
+            q[j] = [
+                (r[0, 2] - r[2, 0]) / t,
+                (r[0, 1] + r[1, 0]) / t,
+                0.25 * t,
+                (r[1, 2] + r[2, 1]) / t,
+            ]
+        else:
+            t = np.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1]) * 2
+            q[j] = [
+                (r[1, 0] - r[0, 1]) / t,
+                (r[0, 2] + r[2, 0]) / t,
+                (r[1, 2] + r[2, 1]) / t,
+                0.25 * t,
+            ]
+    q *= np.where(q[:, :1] < 0, -1.0, 1.0)
+    return q
 
 
 # ------------------------------------------------------------------------------- orbit tools
