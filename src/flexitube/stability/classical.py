@@ -46,6 +46,7 @@ __all__ = [
     "auto_resolution",
     "converged_omega",
     "mode_wavenumber",
+    "stability",
     "trusted_wavenumber",
 ]
 
@@ -345,3 +346,18 @@ def converged_omega(pipe: ClassicalPipe, u: float, n: int | None = None,
         return a[:0]
     dist = np.min(np.abs(a[:, None] - b[None, :]), axis=1)
     return a[dist <= rtol * np.maximum(1.0, np.abs(a))]
+
+
+def stability(pipe: ClassicalPipe, u_max: float = 20.0, *, n: int | None = None,
+              du: float = 0.1, xtol: float = 1e-12):
+    """Critical flow speed, kind, frequency and stability windows of ``pipe`` for u ≤ u_max.
+
+    :func:`flexitube.stability.critical.stability_map` on :meth:`ClassicalModel.spectrum` at
+    Chebyshev degree ``n`` (default :func:`auto_resolution`); dimensionless u and ω.
+    Returns a :class:`~flexitube.stability.critical.StabilityMap`.
+    """
+    from flexitube.stability.critical import stability_map
+
+    u_max = check_range("u_max", u_max, 0.0, None, lo_open=True)
+    model = ClassicalModel(pipe, n, u_max=u_max)
+    return stability_map(model.spectrum, u_max, du=du, xtol=xtol)
