@@ -26,11 +26,14 @@ from pydantic_core import PydanticCustomError
 # Helpers: fields with units, vector and schedule types with one-line error messages
 
 
-def field(default, unit: str, description: str, *, type_text: str | None = None, **constraints):
-    """A pydantic ``Field`` carrying its unit (and optional type text for the docs)."""
+def field(default, unit: str, description: str, *, type_text: str | None = None,
+          allowed: str | None = None, **constraints):
+    """A pydantic ``Field`` carrying its unit (and optional type/allowed text for the docs)."""
     extra: dict[str, Any] = {"unit": unit}
     if type_text is not None:
         extra["type_text"] = type_text
+    if allowed is not None:
+        extra["allowed_text"] = allowed
     return Field(default, description=description, json_schema_extra=extra, **constraints)
 
 
@@ -116,9 +119,10 @@ class Section(BaseModel):
 class TubeSection(Section):
     """`[tube]`: geometry, material and inertia of the tube wall.
 
-    Either a hollow circular section from radii and moduli (``section = "hollow_circular"``,
-    the default; :meth:`flexitube.Tube.hollow_circular`) or the section properties directly
-    (``section = "properties"``; :meth:`flexitube.Tube.create`).
+    Either a hollow circular section from radii and moduli (`section = "hollow_circular"`,
+    the default; `flexitube.Tube.hollow_circular`) or the section properties directly
+    (`section = "properties"`; `flexitube.Tube.create`). Keys marked (hollow_circular) or
+    (properties) belong to one of the two.
     """
 
     length: Finite = field(1.0, "m", "Reference (unstretched) length L of the tube.", gt=0)
@@ -152,18 +156,19 @@ class TubeSection(Section):
     )
     bending_stiffness: Vec3OrScalar | None = field(
         None, "N m^2", "(GJ, EI₂, EI₃): torsional and the two bending stiffnesses; one number "
-        "is used for all three. (properties)", type_text="number or [3 numbers]"
+        "is used for all three. (properties)", type_text="number or [3 numbers]",
+        allowed="> 0 (each)"
     )
     shear_stiffness: Vec3OrScalar | None = field(
         None, "N", "(EA, k'GA₂, k'GA₃): axial and the two shear stiffnesses. (properties)",
-        type_text="number or [3 numbers]"
+        type_text="number or [3 numbers]", allowed="> 0 (each)"
     )
     mass_per_length: Finite | None = field(
         None, "kg/m", "Wall mass per unit reference length m_t. (properties)", gt=0
     )
     rotary_inertia: Vec3OrScalar | None = field(
         None, "kg m", "Diagonal of the wall's rotary inertia per unit length. (properties)",
-        type_text="number or [3 numbers]"
+        type_text="number or [3 numbers]", allowed="≥ 0 (each)"
     )
     flow_area: Finite | None = field(
         None, "m^2", "Undeformed flow area A0. (properties)", ge=0
@@ -258,11 +263,12 @@ class FluidSection(Section):
         None, "m/s", "Flow speed relative to the tube (reference arc length per time). Open "
         "tube with through-flow: the prescribed inflow speed at s = 0, a constant or a "
         "piecewise-linear table [[t, u], …]. Ring/periodic tube: the initial uniform flow "
-        "speed. Default 0.", type_text="number or [[t, value], …]"
+        "speed. Default 0.", type_text="number or [[t, value], …]", allowed="t ≥ 0, increasing"
     )
     flux: Schedule | None = field(
         None, "m^3/s", "Prescribed inflow volume flux Q u at s = 0 instead of speed (open "
-        "tube with through-flow).", type_text="number or [[t, value], …]"
+        "tube with through-flow).", type_text="number or [[t, value], …]",
+        allowed="t ≥ 0, increasing"
     )
     ramp_time: Finite = field(
         0.0, "s", "The inflow rises smoothly from 0 to its prescribed value over this time "
@@ -292,7 +298,7 @@ class FluidSection(Section):
 
 
 class CrossSectionSection(Section):
-    """`[cross_section]`: how the flow area A(Ω, Γ) changes as the tube deforms (model.md §3)."""
+    """`[cross_section]`: how the flow area A(Ω, Γ) changes as the tube deforms (theory §3)."""
 
     law: Literal["constant", "strain", "exponential", "custom"] = field(
         "constant", "", "constant: A = A0 (rigid section). strain: A = A0 [1 + a_stretch "
@@ -338,7 +344,7 @@ EndKind = Literal["clamped", "pinned", "free", "clamped-sliding", "pinned-slidin
 
 
 class BoundarySection(Section):
-    """`[boundary]`: the ends of the tube and whether fluid flows through them (model.md §2.8)."""
+    """`[boundary]`: the ends of the tube and whether fluid flows through them (theory §2.8)."""
 
     topology: Literal["open", "periodic", "ring"] = field(
         "open", "", "open: a tube with two ends. periodic: a straight tube whose ends are "

@@ -113,6 +113,10 @@ VARIABLES: dict[str, Variable] = {
         _v("energy_inflow_work", [], "J", "net inflow work",
            "Cumulative ∫ (power in at the inlet − power out at the outlet) dt; for an open "
            "system energy_total − energy_inflow_work is conserved up to damping."),
+        _v("energy_dissipated", [], "J", "dissipated energy",
+           "Cumulative energy dissipated by Kelvin–Voigt damping and external drag."),
+        _v("energy_load_work", [], "J", "point-load work",
+           "Cumulative work done by the point loads."),
         _v("momentum_linear", ["xyz"], "kg m s-1", "linear momentum",
            "Total linear momentum of wall and fluid."),
         _v("momentum_angular", ["xyz"], "kg m2 s-1", "angular momentum",
@@ -121,6 +125,12 @@ VARIABLES: dict[str, Variable] = {
            "Fluid volume Σ A|Γ| Δs inside the tube."),
         _v("constraint_residual", [], "m3", "constraint residual",
            "Maximum over elements of the volume-constraint residual |Q − A|Γ|| Δs."),
+        _v("newton_iterations", [], "1", "Newton iterations",
+           "Largest number of Newton iterations of a time step since the previous saved state "
+           "(implicit integrator)."),
+        _v("newton_failures", [], "1", "Newton failures",
+           "Number of time steps since the previous saved state whose Newton solve did not "
+           "converge."),
     ]
 }
 

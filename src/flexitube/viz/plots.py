@@ -87,9 +87,12 @@ def plot_tip(ds, ax=None):
     return ax
 
 
+_BUDGET = {"energy_inflow_work": -1.0, "energy_load_work": -1.0, "energy_dissipated": 1.0}
+
+
 def plot_energy(ds, ax=None):
-    """Energies (J) against time (s): kinetic, elastic, gravity, total, and for open systems
-    the balance total − net inflow work (constant up to damping)."""
+    """Energies (J) against time (s): kinetic, elastic, gravity, total, and the balance
+    E_total − W_inflow − W_loads + E_dissipated, constant when the energy budget closes."""
     ax = _axes(ax)
     t = ds["time"].values
     drawn = False
@@ -98,9 +101,13 @@ def plot_energy(ds, ax=None):
         if name in ds:
             ax.plot(t, ds[name].values, lw=1.5 if name == "energy_total" else 1.0, label=label)
             drawn = True
-    if "energy_total" in ds and "energy_inflow_work" in ds:
-        ax.plot(t, ds["energy_total"].values - ds["energy_inflow_work"].values, "k--", lw=1,
-                label="total − inflow work")
+    if "energy_total" in ds and any(k in ds for k in _BUDGET):
+        # E − W_in − W_loads + E_dissipated is constant if the energy budget closes
+        balance = ds["energy_total"].values.copy()
+        for name, sign in _BUDGET.items():
+            if name in ds:
+                balance = balance + sign * ds[name].values
+        ax.plot(t, balance, "k--", lw=1, label="balance (total − work in + dissipated)")
     if not drawn:
         ax.text(0.5, 0.5, "no energy diagnostics in this file", ha="center",
                 transform=ax.transAxes)

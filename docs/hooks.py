@@ -1,0 +1,95 @@
+"""mkdocs hooks: generated reference pages and the navigation (see mkdocs.yml).
+
+* ``docs/reference/case-file.md`` from :mod:`flexitube.case.schema` and
+  ``docs/reference/results.md`` from :mod:`flexitube.io.schema` are regenerated at every
+  build (written only when they change, so ``mkdocs serve`` does not loop);
+* the navigation lists the pages that exist: theory pages (``docs/theory/*.md``, written by
+  the module owners) and the validation report are picked up when present.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+DOCS = Path(__file__).parent
+
+
+def _write_if_changed(path: Path, text: str) -> None:
+    if not path.exists() or path.read_text(encoding="utf-8") != text:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+
+
+def generate_references() -> None:
+    """Write the case-file and results reference pages from the schemas."""
+    from flexitube.case.reference import markdown as case_markdown
+    from flexitube.io.schema import DIMENSIONS, markdown_table
+
+    _write_if_changed(DOCS / "reference" / "case-file.md", case_markdown())
+    dims = "\n".join(f"| `{k}` | {v} |" for k, v in DIMENSIONS.items())
+    results = (
+        "# Results reference\n\n"
+        "<!-- generated from flexitube.io.schema by docs/hooks.py; do not edit -->\n\n"
+        "`results.nc` (netCDF4, read it with `flexitube.load(path)` or "
+        "`xarray.open_dataset`) holds these variables, each with `units`, `long_name` and "
+        "`description` attributes. Variables a case does not have (no fluid: no pressure) "
+        "are left out.\n\n"
+        "## Dimensions\n\n| dimension | meaning |\n|---|---|\n" + dims + "\n\n"
+        "## Variables\n\n" + markdown_table() + "\n\n"
+        "## Global attributes\n\n"
+        "| attribute | meaning |\n|---|---|\n"
+        "| `case_toml` | the case file as written |\n"
+        "| `case_resolved` | the case with every default filled in (TOML) |\n"
+        "| `flexitube_version`, `source` | the version that wrote the file |\n"
+        "| `status` | `running` while the run writes, then `completed`, `interrupted` or "
+        "`failed` (with `error`) |\n"
+        "| `saved_states`, `created`, `finished`, `wall_time_s` | bookkeeping |\n"
+        "| `summary`, `summary_kind`, `summary_frequency_hz`, `summary_amplitude_m` | what "
+        "happened (see [Running and results](../user/results.md#the-summary)) |\n"
+        "| `tube_length`, `display_radius`, `flow_area0`, `topology`, `boundary_*` | what the "
+        "plots and the viewer need |\n"
+    )
+    _write_if_changed(DOCS / "reference" / "results.md", results)
+
+
+def _title(path: Path) -> str:
+    for line in path.read_text(encoding="utf-8").splitlines():
+        m = re.match(r"#\s+(.+)", line)
+        if m:
+            return m.group(1).strip()
+    return path.stem.replace("-", " ").replace("_", " ").capitalize()
+
+
+def _pages(folder: str) -> list:
+    return [{_title(p): p.relative_to(DOCS).as_posix()}
+            for p in sorted((DOCS / folder).glob("*.md"))]
+
+
+def navigation() -> list:
+    """The site navigation, listing only pages that exist."""
+    nav: list = [{"Home": "index.md"}, {"Quick start": "quickstart.md"}]
+    nav.append({"User guide": [
+        {"Case files": "user/case-files.md"},
+        {"Running and results": "user/results.md"},
+        {"Plots, animations, viewer": "user/visualisation.md"},
+        {"Tutorial": "user/tutorial.md"},
+    ]})
+    nav.append({"Gallery": "gallery/index.md"})
+    nav.append({"Reference": [{"Case file": "reference/case-file.md"},
+                              {"Results file": "reference/results.md"}]})
+    theory = _pages("theory")
+    if theory:
+        nav.append({"Theory": theory})
+    if (DOCS / "validation.md").exists():
+        nav.append({"Validation": "validation.md"})
+    dev = _pages("dev")
+    if dev:
+        nav.append({"Developers": dev})
+    return nav
+
+
+def on_config(config, **kwargs):
+    generate_references()
+    config["nav"] = navigation()
+    return config

@@ -1,0 +1,87 @@
+# %% [markdown]
+# # flexitube tutorial: a garden hose, from case file to critical flow speed
+#
+# Run as a script (`python examples/tutorial.py`) or open as a notebook (percent format).
+# Set FLEXITUBE_TUTORIAL_FAST=1 for a coarse, quick version (used by the test suite).
+# Units are SI throughout: m, s, kg, Pa.
+
+# %%
+import os
+from pathlib import Path
+
+from flexitube.case import Case, simulate
+from flexitube.io import load
+
+FAST = os.environ.get("FLEXITUBE_TUTORIAL_FAST") == "1"
+HERE = Path(__file__).resolve().parent
+OUT = Path(os.environ.get("FLEXITUBE_TUTORIAL_OUT", "results/tutorial"))
+
+# %% [markdown]
+# ## 1. A case file
+# Read the example and look at Païdoussis' dimensionless groups: the mass ratio
+# β = M/(M+m) and the flow speed u = U L √(M/EI).
+
+# %%
+case = Case.from_toml(HERE / "garden_hose_flutter.toml")
+groups = case.dimensionless()
+print(f"beta = {groups['beta']:.3f}, u = {groups['u']:.2f}, EI = {groups['EI']:.4f} N m^2")
+
+# %% [markdown]
+# Cases are immutable; `with_value` returns a re-validated copy. Here: a shorter,
+# coarser run without the VTK output.
+
+# %%
+run = case.with_value("output.vtk", False)
+if FAST:
+    run = (run.with_value("discretisation.elements", 8)
+              .with_value("run.duration", 0.2)
+              .with_value("integrator.time_step", 0.002)
+              .with_value("output.every", 0.02))
+else:
+    run = run.with_value("discretisation.elements", 20).with_value("run.duration", 8.0)
+
+# %% [markdown]
+# ## 2. Simulate
+# `simulate` writes the results directory (netCDF written as the run goes) and returns the
+# results as an `xarray.Dataset`.
+
+# %%
+ds = simulate(run, out=OUT)
+print(ds.attrs["summary"])
+tip = ds["position"].isel(node=-1)          # (time, xyz), m
+print("final tip position (m):", tip.isel(time=-1).values)
+
+# %% [markdown]
+# ## 3. The results file
+# Every variable has units and a description; the case is stored in the file.
+
+# %%
+ds = load(OUT)
+for name in ("position", "pressure", "flow_speed", "energy_total"):
+    if name in ds:
+        print(f"{name:14s} [{ds[name].attrs['units']}]  {ds[name].attrs['description']}")
+print(ds.attrs["case_toml"][:200], "…")
+
+# %% [markdown]
+# ## 4. Figures
+# The plotting functions take the Dataset and an optional matplotlib `Axes`.
+
+# %%
+from flexitube.viz.plots import save_figure  # noqa: E402
+
+for what in ("tip", "snapshots"):
+    print("wrote", save_figure(ds, OUT / f"{what}.png", what))
+
+# %% [markdown]
+# ## 5. Linear analysis: modes and the critical flow speed
+# The case linearised about its equilibrium (no time stepping).
+
+# %%
+from flexitube.case.build import critical_value, linear_modes  # noqa: E402
+
+modes = linear_modes(run, count=4)
+for m in modes.modes:
+    print(f"f = {m['frequency_hz']:.3f} Hz, growth rate = {m['growth_rate']:+.3f} 1/s")
+if not FAST:
+    crit = critical_value(run, "fluid.speed", low=0.0, high=8.0)
+    print(crit.message)
