@@ -81,6 +81,10 @@ def state(t: float, n_elements: int = 8, *, f: float = 2.5, a0=1e-3, af=0.1, sig
         "momentum_angular": np.zeros(3),
         "fluid_volume": np.float64(A0 * L),
         "constraint_residual": np.float64(1e-16),
+        "energy_dissipated": np.float64(0.0),
+        "energy_load_work": np.float64(0.0),
+        "newton_iterations": np.int64(3),
+        "newton_failures": np.int64(0),
     }
 
 
