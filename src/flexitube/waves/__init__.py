@@ -13,16 +13,44 @@ Each returns a wave object with ``.profile(n)`` → :class:`WaveProfile` (``.to_
 """
 
 from flexitube.waves.common import hose_tube, wave_constants
-from flexitube.waves.elastica import elastica_wave
+from flexitube.waves.elastica import elastica_closed_form, elastica_wave
+from flexitube.waves.existence import (
+    ExistenceMap,
+    characteristic_speeds,
+    linear_characteristic_speeds,
+    scan,
+    speed_limit,
+)
+from flexitube.waves.planar import PlanarWave
 from flexitube.waves.profile import NoWaveError, WaveProfile
+from flexitube.waves.quadrature import quadrature_wave
 from flexitube.waves.reduced import WaveConstants, first_integrals
+from flexitube.waves.shooting import Branch, continuation, general_wave
+from flexitube.waves.spatial import SpatialWave, spatial_wave
+from flexitube.waves.uniform import UniformWave, helix_wave, ring_wave
 
 __all__ = [
+    "Branch",
+    "ExistenceMap",
     "NoWaveError",
+    "PlanarWave",
+    "SpatialWave",
+    "UniformWave",
     "WaveConstants",
     "WaveProfile",
+    "characteristic_speeds",
+    "continuation",
+    "elastica_closed_form",
     "elastica_wave",
     "first_integrals",
+    "general_wave",
+    "helix_wave",
     "hose_tube",
+    "linear_characteristic_speeds",
+    "quadrature_wave",
+    "ring_wave",
+    "scan",
+    "spatial_wave",
+    "speed_limit",
     "wave_constants",
 ]

@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 from scipy.optimize import brentq
-from scipy.special import ellipe, ellipeinc, ellipj, ellipk
+from scipy.special import ellipe, ellipj, ellipk, elliprd, elliprf
 
 from flexitube._jax import jnp
 from flexitube.errors import ParameterError
@@ -43,6 +43,22 @@ FIGURE_EIGHT_MODULUS = float(
 FIGURE_EIGHT_AMPLITUDE = 2.0 * math.asin(FIGURE_EIGHT_MODULUS)
 
 
+def incomplete_ellipe(phi, m: float):
+    """Incomplete elliptic integral of the second kind E(φ | m) for any real φ (rad).
+
+    Carlson's form E = sin φ R_F(cos²φ, 1 − m sin²φ, 1) − (m/3) sin³φ R_D(…) on the reduced
+    angle, plus 2n E(m) for φ = φ_r + nπ. Used instead of ``scipy.special.ellipeinc``, which
+    in SciPy 1.17.1 returns wrong values at isolated arguments (e.g. φ = 0.7688286198767376,
+    m = 0.22984884706593015 gives 0.8453 instead of 0.7531).
+    """
+    phi = np.asarray(phi, dtype=float)
+    n = np.round(phi / np.pi)
+    r = phi - n * np.pi
+    s, c = np.sin(r), np.cos(r)
+    x, y = c * c, 1.0 - m * s * s
+    return s * elliprf(x, y, 1.0) - (m / 3.0) * s**3 * elliprd(x, y, 1.0) + 2.0 * n * ellipe(m)
+
+
 def elastica_closed_form(xi, modulus: float, omega_p: float):
     """θ (rad), x, y (m), κ (1/m) of the inflectional elastica at ξ (m) (waves.md (3.2)).
 
@@ -55,7 +71,7 @@ def elastica_closed_form(xi, modulus: float, omega_p: float):
     sn, cn, dn, ph = ellipj(u, m)
     theta = 2.0 * np.arcsin(modulus * sn)
     kappa = 2.0 * modulus * omega_p * cn
-    x = (2.0 * ellipeinc(ph, m) - u) / omega_p
+    x = (2.0 * incomplete_ellipe(ph, m) - u) / omega_p
     y = 2.0 * modulus * (1.0 - cn) / omega_p
     return theta, x, y, kappa
 

@@ -384,6 +384,34 @@ def _turning(tube, k, Nc, theta, guess, inextensible):
     return r[0], a, ok
 
 
+@partial(jax.jit, static_argnames=("inextensible",))
+def strain_hessian(tube, k, Nc, theta, mm3, a, inextensible):
+    """∂(residual)/∂a at a state: the Hessian of the reduced Routhian, symmetric (waves.md §2.4)."""
+    return jax.jacfwd(lambda b: reduced.planar_residual(b, tube, k, Nc, theta, mm3, inextensible))(
+        a
+    )
+
+
+def morse_index(tube, k, Nc, z, a, inextensible: bool) -> int:
+    """Number of negative eigenvalues of the strain Hessian at state z with strains a.
+
+    0 below every characteristic speed (bending, axial, shear all "subsonic"); it changes by
+    one each time the wave speed crosses a characteristic speed of the local state.
+    """
+    J = np.asarray(
+        strain_hessian(
+            tube,
+            k,
+            jnp.asarray(Nc, float),
+            float(z[2]),
+            float(z[3]),
+            jnp.asarray(a, float),
+            inextensible,
+        )
+    )
+    return int(np.sum(np.linalg.eigvalsh(0.5 * (J + J.T)) < 0))
+
+
 def turning_state(tube, k, Nc, theta, inextensible: bool, guess=None):
     """State at a turning point of θ (κ = 0): returns (𝔪₃, a) with a the strains there.
 

@@ -227,6 +227,10 @@ def planar_rhs(tube, k, Nc, z, guess, inextensible: bool, fast: bool = False):
         return planar_residual(a, tube, k, Nc, theta, mm3, inextensible)
 
     a, ok, det = _newton_unrolled(fun, guess) if fast else _newton(fun, guess)
+    # a wave needs a positive flow area along the profile
+    Omega, Gamma = planar_strain_vectors(a, inextensible)
+    positive = tube_volume_density(tube, Omega, Gamma) > 0
+    ok = jnp.where(positive, ok, jnp.inf) if fast else ok & positive
     return planar_derivative(tube, Nc, z, a, inextensible), a, ok, det
 
 

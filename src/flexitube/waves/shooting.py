@@ -25,7 +25,7 @@ from flexitube.waves.common import (
     effective_bending_stiffness,
     wave_constants,
 )
-from flexitube.waves.planar import PlanarWave, orbit_from_turning_point
+from flexitube.waves.planar import PlanarWave, morse_index, orbit_from_turning_point
 from flexitube.waves.profile import NoWaveError
 
 
@@ -126,6 +126,7 @@ def general_wave(
             raise NoWaveError("wavelength", "shooting did not converge", wavelength)
         P = sgn * math.exp(q1)
         Lam, z1, a1, shift = res
+    index = morse_index(tube, k, np.array([-P, 0.0]), z1, a1, False)
     return PlanarWave(
         family="c",
         tube=tube,
@@ -147,6 +148,7 @@ def general_wave(
             spatial_wavelength=float(shift[0]),
             kappa_max=float(a1[0]),
             stiffness_at_zero=Keff,
+            index=index,
         ),
         rtol=rtol,
         scale_moment=scale_m,
@@ -214,12 +216,27 @@ def continuation(
         kw[parameter] = float(v)
         return general_wave(tube, load_guess=g, **kw)
 
+    index0 = None
+
+    def solve_same_branch(v, g):
+        w = solve(v, g)
+        if index0 is not None and w.parameters["index"] != index0:
+            raise NoWaveError(
+                parameter,
+                "the branch ends: a characteristic speed was crossed (Morse index "
+                f"of the strain equations changed from {index0} to {w.parameters['index']})",
+                v,
+            )
+        return w
+
     for v in values:
         try:
-            w = solve(v, guess(v))
+            w = solve_same_branch(v, guess(v))
         except NoWaveError as exc:
             stopped, reason = float(v), str(exc)
             break
+        if index0 is None:
+            index0 = w.parameters["index"]
         vals.append(float(v))
         loads.append(w.parameters["load"])
         waves.append(w)
@@ -230,7 +247,7 @@ def continuation(
         while abs(bad - good) > end_tol * max(abs(good), abs(bad), 1e-300):
             mid = 0.5 * (good + bad)
             try:
-                w = solve(mid, g)
+                w = solve_same_branch(mid, g)
                 good, g = mid, w.parameters["load"]
             except NoWaveError:
                 bad = mid
