@@ -19,6 +19,7 @@ Supported: "clamped-free" (Φ from 1 + cos λ cosh λ = 0, evaluated in an overf
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 import scipy.linalg as sla
@@ -73,6 +74,20 @@ def beam_modes(bc: str, count: int, xi: np.ndarray, max_order: int = 2):
     return lam, phis
 
 
+@lru_cache(maxsize=16)
+def _projections(bc: str, modes: int, quad: int):
+    """λ_j and the u-independent Galerkin matrices B, C, D, G (module doc), cached."""
+    x, w = np.polynomial.legendre.leggauss(quad)
+    xi = (x + 1) / 2
+    w = w / 2
+    lam, (p0, p1, p2) = beam_modes(bc, modes, xi)
+    B = (p0 * w) @ p1.T
+    C = (p0 * w) @ p2.T
+    D = (p0 * w * (1 - xi)) @ p2.T
+    G = (p0 * w) @ p0.T  # ≈ I; used to make the mass exactly consistent with the quadrature
+    return lam, B, C, D, G
+
+
 def galerkin_omega(pipe: ClassicalPipe, u: float, modes: int = 20, quad: int = 400):
     """Eigenfrequencies ω (η ∝ e^{iωτ}, dimensionless) by the Galerkin method of the module doc.
 
@@ -81,14 +96,7 @@ def galerkin_omega(pipe: ClassicalPipe, u: float, modes: int = 20, quad: int = 4
     """
     if pipe.tension != pipe.pressure or pipe.end_mass or pipe.end_spring:
         raise ParameterError("pipe", "galerkin: Γ = Π, μ_e = k_e = 0 only", pipe)
-    x, w = np.polynomial.legendre.leggauss(quad)
-    xi = (x + 1) / 2
-    w = w / 2
-    lam, (p0, p1, p2) = beam_modes(pipe.bc, modes, xi)
-    B = (p0 * w) @ p1.T
-    C = (p0 * w) @ p2.T
-    D = (p0 * w * (1 - xi)) @ p2.T
-    G = (p0 * w) @ p0.T  # ≈ I; used to make the mass exactly consistent with the quadrature
+    lam, B, C, D, G = _projections(pipe.bc, int(modes), int(quad))
     L4 = np.diag(lam**4)
     s = math.sqrt(pipe.beta)
     Cd = pipe.alpha * L4 + 2 * s * u * B + pipe.sigma * G
