@@ -170,34 +170,168 @@ def finite_spectrum(tube: Tube, length: float, base: BaseState, bc: str = "clamp
     )
 
 
-def physical_omega(tube: Tube, length: float, base: BaseState, bc: str = "clamped-free", *,
-                   resolution: int = 40, blocks=None, n_modes: int = 8,
-                   rtol: float = 1e-6) -> np.ndarray:
-    """The lowest converged eigenvalues ω (rad/s, exp(iωt), stable ⇔ Im ω > 0) of all blocks.
+def _converged(op, fields, length, n, left, right, n_modes, rtol):
+    """Converged lowest eigenvalues of one block (see :func:`physical_omega`)."""
+    w1 = -1j * polyeig(*_assemble(op, fields, length, n, left, right))
+    if len(w1) == 0:
+        return w1
+    w2 = -1j * polyeig(*_assemble(op, fields, length, n + n // 2, left, right))
+    w1 = w1[np.argsort(np.abs(w1))]
+    # absolute floor of the convergence test: the scale of the block's lowest few modes, so a
+    # mode passing through ω = 0 (divergence) is judged absolutely, not relative to itself
+    floor = max(float(np.max(np.abs(w1[:8]))), 1e-300)
+    err = np.array([np.min(np.abs(w2 - w)) if len(w2) else np.inf for w in w1])
+    good = err <= rtol * np.maximum(np.abs(w1), floor)
+    w1, err = w1[good][:n_modes], err[good][:n_modes]
+    # round-off, growing with the stiffness contrast σ_s = k'GA L²/EI, must not make an
+    # exactly neutral mode (supported pipe below divergence) look (un)stable; the noise level
+    # is the larger of the mode's own resolution-change error and the block's median one
+    noise = np.maximum(err, np.median(err) if len(err) else 0.0)
+    return np.where(np.abs(w1.imag) <= 10.0 * noise, w1.real + 0j, w1)
 
-    For each block, of the eigenvalues at resolution N (sorted by |ω|) the first ``n_modes``
-    that reappear at resolution N + N/2 within ``rtol`` × max(|ω|, |ω₁|) are kept (ω₁ the
-    block's lowest eigenvalue): spurious collocation modes do not converge and are dropped.
-    ``blocks`` defaults to transverse, longitudinal and torsion (plus the second transverse
-    plane when the section is anisotropic); a block without inertia has no eigenvalue.
+
+class FiniteTube:
+    """A finite tube of the geometric model: its linear spectrum as a function of the base.
+
+    ``tube`` (SI), ``length`` L (m), ``bc`` one of :data:`BOUNDARY_CONDITIONS`,
+    ``resolution`` Chebyshev degree N, ``blocks`` (default: transverse, longitudinal, torsion,
+    plus the second transverse plane for an anisotropic section), ``n_modes`` eigenvalues
+    kept per block, ``rtol`` the convergence filter of :meth:`physical_omega`.
+
+    Blocks whose coefficients do not change between calls (torsion, and the longitudinal
+    block of a constant-area tube, are flow-independent) are solved once and cached.
     """
-    left, right = parse_bc(bc)
-    length = check_range("length", length, 0.0, None, lo_open=True)
-    op = linear_operator(tube, base)
-    out = []
-    n1, n2 = int(resolution), int(resolution) + int(resolution) // 2
-    for fields in _blocks_needed(op, blocks):
-        w1 = -1j * polyeig(*_assemble(op, fields, length, n1, left, right))
-        if len(w1) == 0:
-            continue
-        w2 = -1j * polyeig(*_assemble(op, fields, length, n2, left, right))
-        w1 = w1[np.argsort(np.abs(w1))]
-        floor = abs(w1[0]) if abs(w1[0]) > 0 else np.abs(w1[np.abs(w1) > 0][:1]).max(initial=1.0)
-        kept = 0
-        for w in w1:
-            if kept >= n_modes:
-                break
-            if len(w2) and np.min(np.abs(w2 - w)) <= rtol * max(abs(w), floor):
-                out.append(w)
-                kept += 1
-    return np.array(out, dtype=complex)
+
+    def __init__(self, tube: Tube, length: float, bc: str = "clamped-free", *,
+                 resolution: int = 40, blocks=None, n_modes: int = 16, rtol: float = 1e-5):
+        self.tube = tube
+        self.length = check_range("length", length, 0.0, None, lo_open=True)
+        self.bc = bc
+        self.left, self.right = parse_bc(bc)
+        self.resolution = int(check_range("resolution", resolution, 8, 400))
+        self.blocks = blocks
+        self.n_modes = int(n_modes)
+        self.rtol = float(rtol)
+        self._cache: dict = {}
+        self._ops: dict = {}
+
+    def operator(self, base: BaseState) -> LinearOperator:
+        """Linear operator at ``base``; exact quadratic interpolation in the flow speed.
+
+        ℒ is a quadratic polynomial in ψ_t, so every coefficient of the linear operator is a
+        quadratic polynomial in u₀: three autodiff evaluations per (p₀, T) serve all u₀.
+        """
+        key = (float(base.pressure), float(base.tension))
+        if key not in self._ops:
+            ops = [linear_operator(self.tube, dataclasses.replace(base, flow_speed=v))
+                   for v in (-1.0, 0.0, 1.0)]
+            self._ops[key] = ops
+        om, o0, op_ = self._ops[key]
+        u = float(base.flow_speed)
+        # Lagrange basis on {-1, 0, 1}
+        wm, w0, wp = 0.5 * u * (u - 1.0), 1.0 - u * u, 0.5 * u * (u + 1.0)
+        return LinearOperator(**{
+            f.name: wm * getattr(om, f.name) + w0 * getattr(o0, f.name) + wp * getattr(op_, f.name)
+            for f in dataclasses.fields(LinearOperator)
+        })
+
+    def physical_omega(self, base: BaseState) -> np.ndarray:
+        """The lowest converged eigenvalues ω (rad/s, exp(iωt), stable ⇔ Im ω > 0).
+
+        For each block the eigenvalues at resolution N are sorted by |ω|; the first
+        ``n_modes`` that reappear at resolution N + N/2 within ``rtol`` × max(|ω|, |ω₁|)
+        are kept (ω₁ the lowest nonzero one): spurious collocation modes do not converge and
+        are dropped. A mode whose |Im ω| is within 10 × that resolution-change error is
+        reported as exactly neutral, so round-off cannot fake a (de)stabilisation.
+        """
+        op = self.operator(base)
+        out = []
+        for fields in _blocks_needed(op, self.blocks):
+            key = (fields, _plane_coefficients(op, fields).tobytes(),
+                   op.bc_value[:, fields].tobytes(), op.bc_slope[:, fields].tobytes())
+            if key not in self._cache:
+                if len(self._cache) > 64:
+                    self._cache.clear()
+                self._cache[key] = _converged(op, fields, self.length, self.resolution,
+                                              self.left, self.right, self.n_modes, self.rtol)
+            out.extend(self._cache[key])
+        return np.array(out, dtype=complex)
+
+
+def physical_omega(tube: Tube, length: float, base: BaseState, bc: str = "clamped-free", *,
+                   resolution: int = 40, blocks=None, n_modes: int = 16,
+                   rtol: float = 1e-5) -> np.ndarray:
+    """Converged lowest eigenvalues ω of all blocks; see :meth:`FiniteTube.physical_omega`."""
+    return FiniteTube(tube, length, bc, resolution=resolution, blocks=blocks,
+                      n_modes=n_modes, rtol=rtol).physical_omega(base)
+
+
+def spectrum_function(tube: Tube, length: float, bc: str = "clamped-free", *,
+                      pressure: float = 0.0, tension: float = 0.0, resolution: int = 40,
+                      blocks=None, n_modes: int = 16):
+    """``spectrum(U)``: physical ω (rad/s, exp(iωt)) at reference flow speed U (m/s).
+
+    The callable honours the contract of :mod:`flexitube.stability.critical`; ``pressure``
+    p₀ (Pa) and wall ``tension`` T (N) define the base state together with U.
+    """
+    model = FiniteTube(tube, length, bc, resolution=resolution, blocks=blocks,
+                       n_modes=n_modes)
+
+    def spectrum(U: float) -> np.ndarray:
+        return model.physical_omega(BaseState(flow_speed=float(U), pressure=pressure,
+                                              tension=tension))
+
+    return spectrum
+
+
+def stability(tube: Tube, length: float, bc: str = "clamped-free", *, u_max: float,
+              pressure: float = 0.0, tension: float = 0.0, resolution: int = 40,
+              du: float | None = None, blocks=None, xtol: float = 1e-10):
+    """Critical flow speed (m/s), kind, frequency (rad/s) and stability windows up to ``u_max``.
+
+    Returns a :class:`flexitube.stability.critical.StabilityMap` in SI units for the
+    geometric model of ``tube`` (SI) of length ``length`` (m); ``du`` is the scan step in
+    m/s (default u_max/200); see :func:`spectrum_function` for the other parameters.
+    """
+    from flexitube.stability.critical import stability_map
+
+    u_max = check_range("u_max", u_max, 0.0, None, lo_open=True)
+    spec = spectrum_function(tube, length, bc, pressure=pressure, tension=tension,
+                             resolution=resolution, blocks=blocks)
+    return stability_map(spec, u_max, du=du or u_max / 200.0, xtol=xtol)
+
+
+def dimensionless_spectrum_function(beta: float, bc: str = "clamped-free", *, shear: float,
+                                    axial: float, rotary_inertia: float,
+                                    a_stretch: float = 0.0, a_curvature: float = 0.0,
+                                    pressure: float = 0.0, tension: float = 0.0,
+                                    resolution: int = 40, blocks=None):
+    """``spectrum(u)`` in Païdoussis' groups (u, ω dimensionless; validation.md conventions).
+
+    Tube groups as in :func:`flexitube.stability.groups.dimensionless_tube`; ``pressure`` Π
+    and ``tension`` Γ_T as in :func:`flexitube.stability.groups.dimensionless_base`.
+    """
+    from flexitube.stability.groups import dimensionless_base, dimensionless_tube
+
+    tube = dimensionless_tube(beta, shear=shear, axial=axial, rotary_inertia=rotary_inertia,
+                              a_stretch=a_stretch, a_curvature=a_curvature)
+    model = FiniteTube(tube, 1.0, bc, resolution=resolution, blocks=blocks)
+
+    def spectrum(u: float) -> np.ndarray:
+        return model.physical_omega(dimensionless_base(beta, u, pressure=pressure,
+                                                       tension=tension))
+
+    return spectrum
+
+
+def dimensionless_stability(beta: float, bc: str = "clamped-free", *, u_max: float = 20.0,
+                            du: float = 0.1, xtol: float = 1e-10, **groups):
+    """Stability map in Païdoussis' groups; ``groups`` as in
+    :func:`dimensionless_spectrum_function`. Returns a
+    :class:`~flexitube.stability.critical.StabilityMap` (u, ω dimensionless).
+    """
+    from flexitube.stability.critical import stability_map
+
+    u_max = check_range("u_max", u_max, 0.0, None, lo_open=True)
+    spec = dimensionless_spectrum_function(beta, bc, **groups)
+    return stability_map(spec, u_max, du=du, xtol=xtol)
