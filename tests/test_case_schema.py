@@ -191,3 +191,15 @@ def test_dimensionless_groups_of_the_default_hose():
     M, m = 1000 * math.pi * ri**2, 1200 * math.pi * (ro**2 - ri**2)
     assert g["beta"] == pytest.approx(M / (M + m))
     assert g["u"] == pytest.approx(4.0 * math.sqrt(M / EI))
+
+
+@pytest.mark.parametrize("data", [
+    {"boundary": {"topology": "ring"}, "fluid": {"speed": 1.0}},
+    {"tube": {"section": "properties", "bending_stiffness": 1.0, "shear_stiffness": 1e3,
+              "mass_per_length": 0.2, "rotary_inertia": 0.0, "flow_area": 1e-4}},
+])
+def test_resolved_case_is_a_valid_case(data):
+    case = Case.from_dict(data)
+    again = Case.from_dict(tomllib.loads(case.to_toml()))
+    assert again == case
+    assert again.with_value("run.duration", 2.0).run.duration == 2.0

@@ -300,7 +300,15 @@ class Case(CaseModel):
 
     def to_dict(self) -> dict:
         """All keys with resolved values (defaults filled in, unset optional keys left out)."""
-        return _plain(self.model_dump(exclude_none=True))
+        exclude: dict[str, set] = {}
+        if self.tube.section == "properties":  # the hollow-circular keys do not apply
+            exclude["tube"] = {"inner_radius", "youngs_modulus", "shear_modulus",
+                               "poisson_ratio", "shear_coefficient", "wall_density"}
+            if not self.tube.given("outer_radius"):
+                exclude["tube"].add("outer_radius")
+        if self.boundary.topology != "open":  # no ends
+            exclude["boundary"] = {"start", "end"}
+        return _plain(self.model_dump(exclude_none=True, exclude=exclude))
 
     def to_toml(self) -> str:
         """The resolved case (every key, defaults filled in) as TOML text."""

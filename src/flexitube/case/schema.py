@@ -271,7 +271,7 @@ class FluidSection(Section):
         allowed="t ≥ 0, increasing"
     )
     ramp_time: Finite = field(
-        0.0, "s", "The inflow rises smoothly from 0 to its prescribed value over this time "
+        0.0, "s", "The inflow rises linearly from 0 to its prescribed value over this time "
         "(avoids a water-hammer start).", ge=0
     )
     outlet_pressure: Finite = field(
@@ -377,22 +377,19 @@ class BoundarySection(Section):
 class PointLoad(Section):
     """`[[loads.point]]`: a force and/or moment applied at one node, switched on and off in time.
 
-    The load acts on the node nearest to arc length ``s`` and is multiplied by a time factor
-    that ramps smoothly from 0 to 1 over ``ramp_time`` after ``start`` and drops to 0 at
-    ``stop`` (a short pulse is a tap that starts a motion).
+    The load is multiplied by a time factor that rises linearly from 0 to 1 over `ramp_time`
+    after `start` and drops to 0 at `stop` (a short pulse is a tap that starts a motion).
     """
 
     s: Finite | None = field(None, "m", "Arc length where the load acts; default L (the tip).",
                              ge=0)
-    force: Vec3 = field((0.0, 0.0, 0.0), "N", "Force (spatial frame unless follower).",
-                        type_text="[3 numbers]")
-    moment: Vec3 = field((0.0, 0.0, 0.0), "N m", "Moment (spatial frame unless follower).",
-                         type_text="[3 numbers]")
-    follower: bool = field(False, "", "true: the load turns with the tube (given in the body "
-                           "frame of the element at s).")
+    force: Vec3 = field((0.0, 0.0, 0.0), "N", "Force on the node nearest to s (laboratory "
+                        "frame; a dead load).", type_text="[3 numbers]")
+    moment: Vec3 = field((0.0, 0.0, 0.0), "N m", "Moment on the element containing s "
+                         "(laboratory frame; a dead load).", type_text="[3 numbers]")
     start: Finite = field(0.0, "s", "Time at which the load starts acting.", ge=0)
     stop: float = field(math.inf, "s", "Time at which the load is removed (inf: never).", gt=0)
-    ramp_time: Finite = field(0.0, "s", "Smooth rise time after start.", ge=0)
+    ramp_time: Finite = field(0.0, "s", "Linear rise time after start.", ge=0)
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -443,15 +440,12 @@ class InitialSection(Section):
     )
     perturbation: Finite = field(
         0.0, "m", "Amplitude of the lateral displacement added to the initial shape, along "
-        "`normal` (or the wave amplitude).", ge=0
+        "`normal` (outwards on a ring), shaped to the supports: (s/L)² with a free end, "
+        "sin(πs/L) between supports, sin(2πns/L) on a periodic tube or ring (n = wavenumber). "
+        "With shape = \"wave\": the wave amplitude.", ge=0
     )
     perturbation_velocity: Finite = field(
         0.0, "m/s", "Amplitude of a lateral initial velocity along `normal`.", ge=0
-    )
-    perturbation_shape: Literal["auto", "mode"] = field(
-        "auto", "", "auto: (s/L)² for a cantilever, sin(πs/L) between two supports, "
-        "sin(2π n s/L) on a periodic tube or ring. mode: the least stable eigenmode of the "
-        "linearised case."
     )
     wavenumber: int = field(1, "", "Number n of wavelengths along the tube (periodic, ring, wave).",
                             ge=1, le=10000)

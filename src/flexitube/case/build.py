@@ -1,0 +1,533 @@
+"""The adapter from a :class:`~flexitube.case.Case` to the nonlinear simulator.
+
+* :func:`system` -- the :class:`flexitube.dynamics.system.TubeSystem` (tube, grid, supports,
+  inflow, outlet pressure, gravity, damping, point loads);
+* :func:`initial_state` -- the initial :class:`~flexitube.dynamics.state.State` (reference
+  shape, equilibrium or travelling wave, plus the perturbation);
+* :func:`integrator` -- the time integrator and its time step;
+* :func:`engine` -- all of it as a :class:`~flexitube.case.runner.Engine` for
+  :func:`~flexitube.case.runner.run_case`;
+* :func:`linear_modes`, :func:`critical_value` -- the case linearised about its equilibrium.
+
+Frames. The simulator works in its own frame: the tube straight along +x from the origin
+(a ring in the x–y plane, leaving the origin along +x and curving towards +y). A case places
+the tube with ``initial.origin``, ``initial.direction`` and ``initial.normal``; with
+R = [d, n, d × n] (columns, orthonormalised) a point is r_lab = origin + R r_sim. Vectors
+given in the laboratory frame (gravity, point loads) are rotated into the simulator's frame
+(Rᵀ v); saved positions, velocities, frames (quaternions q_R ⊗ q) and momenta are rotated
+back, so results files are in the laboratory frame. Body-frame quantities (strains, ω) are
+unchanged.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from flexitube.case.case import Case
+from flexitube.case.runner import Engine
+from flexitube.errors import ParameterError
+
+# ---------------------------------------------------------------------------------------------
+# placement: simulator frame → laboratory frame
+
+
+@dataclasses.dataclass(frozen=True)
+class Placement:
+    """Rigid map r_lab = origin + R r_sim (origin in m, R orthonormal, det +1)."""
+
+    origin: np.ndarray
+    R: np.ndarray
+
+    @classmethod
+    def of(cls, case: Case) -> Placement:
+        d = np.asarray(case.initial.direction, dtype=float)
+        d /= np.linalg.norm(d)
+        n = np.asarray(case.initial.normal, dtype=float)
+        n = n - (n @ d) * d
+        n /= np.linalg.norm(n)
+        return cls(np.asarray(case.initial.origin, dtype=float),
+                   np.stack([d, n, np.cross(d, n)], axis=1))
+
+    @property
+    def quaternion(self) -> np.ndarray:
+        """Unit quaternion (w, x, y, z), w ≥ 0, of R (Shepperd's method)."""
+        M = self.R
+        tr = np.trace(M)
+        i = int(np.argmax([tr, M[0, 0], M[1, 1], M[2, 2]]))
+        if i == 0:
+            w = 0.5 * math.sqrt(1 + tr)
+            q = [w, (M[2, 1] - M[1, 2]) / (4 * w), (M[0, 2] - M[2, 0]) / (4 * w),
+                 (M[1, 0] - M[0, 1]) / (4 * w)]
+        else:
+            j, k = (i % 3), (i + 1) % 3  # the other two axes, cyclic
+            a = i - 1
+            x = 0.5 * math.sqrt(1 + 2 * M[a, a] - tr)
+            q = [0.0] * 4
+            q[0] = (M[k, j] - M[j, k]) / (4 * x)
+            q[1 + a] = x
+            q[1 + j] = (M[j, a] + M[a, j]) / (4 * x)
+            q[1 + k] = (M[k, a] + M[a, k]) / (4 * x)
+        q = np.asarray(q)
+        return q if q[0] >= 0 else -q
+
+    def to_sim(self, v) -> np.ndarray:
+        """A laboratory-frame vector in the simulator's frame (Rᵀ v)."""
+        return self.R.T @ np.asarray(v, dtype=float)
+
+    def frame_to_lab(self, frames: dict) -> dict:
+        """Saved fields (leading time axis) from the simulator's frame to the laboratory's."""
+        out = dict(frames)
+        R = self.R
+        if "position" in out:
+            out["position"] = self.origin + np.asarray(out["position"]) @ R.T
+        for name in ("velocity", "momentum_linear"):
+            if name in out:
+                out[name] = np.asarray(out[name]) @ R.T
+        if "momentum_angular" in out:
+            # L_lab about the lab origin = R L_sim + origin × (R p_sim)
+            L = np.asarray(out["momentum_angular"]) @ R.T
+            if "momentum_linear" in out:
+                L = L + np.cross(self.origin, out["momentum_linear"])
+            out["momentum_angular"] = L
+        if "quaternion" in out:
+            out["quaternion"] = _qmul(self.quaternion, np.asarray(out["quaternion"]))
+        return out
+
+
+def _qmul(p, q):
+    """Hamilton product p ⊗ q of quaternions (w, x, y, z), broadcasting over q's leading axes."""
+    pw, px, py, pz = p
+    qw, qx, qy, qz = np.moveaxis(q, -1, 0)
+    return np.stack([pw * qw - px * qx - py * qy - pz * qz,
+                     pw * qx + px * qw + py * qz - pz * qy,
+                     pw * qy - px * qz + py * qw + pz * qx,
+                     pw * qz + px * qy - py * qx + pz * qw], axis=-1)
+
+
+def _rotation_between(a, b):
+    """Unit quaternions of the smallest rotations taking unit vectors a → b (rows)."""
+    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
+    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
+    c = 1.0 + np.sum(a * b, axis=-1)
+    q = np.concatenate([c[..., None], np.cross(a, b)], axis=-1)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+# ---------------------------------------------------------------------------------------------
+# the system
+
+
+def _inflow(case: Case):
+    from flexitube._jax import jnp
+    from flexitube.dynamics.system import Inflow
+
+    f = case.fluid
+    quantity = "flux" if f.flux is not None else "speed"
+    value = f.flux if f.flux is not None else (0.0 if f.speed is None else f.speed)
+    ramp = f.ramp_time
+    if isinstance(value, float):
+        if ramp == 0:
+            return (Inflow.constant_flux(value) if quantity == "flux"
+                    else Inflow.constant_speed(value))
+        if quantity == "speed":
+            return Inflow.ramp(value, ramp)
+        table_t, table_v = np.array([0.0]), np.array([value])
+    else:
+        table_t = np.array([row[0] for row in value])
+        table_v = np.array([row[1] for row in value])
+    tt, vv = tuple(table_t.tolist()), tuple(table_v.tolist())
+
+    def inflow(t, tt=tt, vv=vv, ramp=ramp):
+        u = jnp.interp(t, jnp.asarray(tt), jnp.asarray(vv))
+        return u * (jnp.clip(t / ramp, 0.0, 1.0) if ramp > 0 else 1.0)
+
+    return Inflow.from_function(inflow, quantity)
+
+
+def _point_loads(case: Case, place: Placement, n_elements: int):
+    from flexitube._jax import jnp
+    from flexitube.dynamics.system import point_force, point_moment
+
+    L = case.tube.length
+    loads = []
+    for p in case.loads.point:
+        s = L if p.s is None else p.s
+        node = int(round(s / L * n_elements))
+        element = min(int(s / L * n_elements), n_elements - 1)
+        if case.boundary.topology != "open":
+            node %= n_elements
+        t0, t1, tr = p.start, p.stop, p.ramp_time
+
+        def factor(t, t0=t0, t1=t1, tr=tr):
+            rise = jnp.clip((t - t0) / tr, 0.0, 1.0) if tr > 0 else (t >= t0) * 1.0
+            return rise * (t < t1)
+
+        for vec, make, index in ((p.force, point_force, node), (p.moment, point_moment, element)):
+            if any(vec):
+                v = tuple(place.to_sim(vec).tolist())
+                if t0 == 0 and tr == 0 and math.isinf(t1):
+                    loads.append(make(index, v))
+                else:
+                    loads.append(make(index, function=lambda t, v=v, f=factor:
+                                      f(t) * jnp.asarray(v)))
+    return tuple(loads)
+
+
+def system(case: Case, *, elements: int | None = None):
+    """The simulator's :class:`~flexitube.dynamics.system.TubeSystem` for ``case`` (SI).
+
+    ``elements`` overrides ``discretisation.elements``. Gravity and point loads are rotated
+    into the simulator's frame (module docstring).
+    """
+    from flexitube.dynamics.system import tube_system
+
+    place = Placement.of(case)
+    N = elements or case.discretisation.elements
+    b = case.boundary
+    has_fluid = case.fluid.density > 0 and case.tube.area0() > 0
+    inflow = _inflow(case) if (has_fluid and b.topology == "open" and b.flow == "through") \
+        else None
+    return tube_system(
+        case.tube_model(),
+        case.tube.length,
+        N,
+        left=b.start,
+        right=b.end,
+        topology=b.topology,
+        inflow=inflow,
+        outlet_pressure=case.fluid.outlet_pressure,
+        gravity=place.to_sim(case.loads.gravity),
+        kelvin_voigt=case.loads.kelvin_voigt,
+        drag=case.loads.external_damping,
+        loads=_point_loads(case, place, N),
+    )
+
+
+# ---------------------------------------------------------------------------------------------
+# the initial state
+
+
+def _shape(case: Case, s: np.ndarray) -> np.ndarray:
+    """Perturbation shape (max |·| = 1) along the arc length s (m), by the supports."""
+    L = case.tube.length
+    x = s / L
+    b = case.boundary
+    n = case.initial.wavenumber
+    if b.topology != "open":
+        return np.sin(2 * np.pi * n * x)
+    start_free, end_free = b.start == "free", b.end == "free"
+    if end_free and not start_free:
+        return x**2
+    if start_free and not end_free:
+        return (1 - x) ** 2
+    return np.sin(np.pi * x)
+
+
+def _lateral(case: Case, sys, r: np.ndarray) -> np.ndarray:
+    """Unit lateral directions at the nodes: +y (simulator frame) for a straight tube, the
+    outward normal for a ring."""
+    if case.boundary.topology == "ring":
+        centre = r.mean(axis=0)
+        d = r - centre
+        return d / np.linalg.norm(d, axis=1, keepdims=True)
+    return np.tile([0.0, 1.0, 0.0], (len(r), 1))
+
+
+def wave_speed(case: Case) -> float:
+    """Phase speed c (m/s) of a transverse wave of ``initial.wavenumber`` wavelengths on the
+    tube (wavenumber k = 2πn/L), from the Euler–Bernoulli dispersion relation of a pipe with
+    flow speed U: (m+M) ω² − 2 M U k ω + (M U² − EI k²) k² = 0, forward root (validation.md
+    §6 in SI units); ``initial.wave_speed`` if given."""
+    if case.initial.wave_speed is not None:
+        return case.initial.wave_speed
+    g = case.dimensionless()
+    EI, M, m = g["EI"], g["M"], g["m"]
+    U = case.fluid.inflow_value()
+    k = 2 * np.pi * case.initial.wavenumber / case.tube.length
+    disc = (M * U * k) ** 2 - (m + M) * (M * U**2 - EI * k**2) * k**2
+    if disc < 0:
+        raise ParameterError("initial.wavenumber", "this wave is unstable at fluid.speed "
+                             "(no real phase speed); choose a shorter wave or a slower flow",
+                             case.initial.wavenumber)
+    return float((M * U * k + math.sqrt(disc)) / (m + M) / k)
+
+
+def initial_state(case: Case, sys=None):
+    """The initial :class:`~flexitube.dynamics.state.State` of ``case`` (simulator frame).
+
+    Reference shape, or the static equilibrium (``initial.shape = "equilibrium"``), plus a
+    lateral displacement ``perturbation`` (m) and velocity ``perturbation_velocity`` (m/s)
+    shaped by :func:`_shape`; ``shape = "wave"``: a wave of amplitude ``perturbation`` moving
+    at :func:`wave_speed`. Element frames are turned with the chords, so the initial shear
+    strain stays zero.
+    """
+    from flexitube.dynamics.state import initial_state as make_state
+    from flexitube.dynamics.state import reference_config
+
+    sys = system(case) if sys is None else sys
+    ini = case.initial
+    if ini.shape == "equilibrium":
+        from flexitube.dynamics.equilibrium import equilibrium
+
+        base = equilibrium(sys, steps=4).state.config
+    else:
+        base = reference_config(sys)
+    r0 = np.asarray(base.r, dtype=float)
+    q0 = np.asarray(base.q, dtype=float)
+    s = np.asarray(sys.s_node())
+    lateral = _lateral(case, sys, r0)
+    shape = _shape(case, s)
+    r = r0 + ini.perturbation * shape[:, None] * lateral
+    v = ini.perturbation_velocity * shape[:, None] * lateral
+    if ini.shape == "wave":
+        k = 2 * np.pi * ini.wavenumber / case.tube.length
+        c = wave_speed(case)
+        # y = a sin(k(s − ct)) → ẏ = −a k c cos(ks)
+        v = v - ini.perturbation * k * c * np.cos(k * s)[:, None] * lateral
+    chord = lambda x: (np.roll(x, -1, axis=0) - x) if sys.cyclic else np.diff(x, axis=0)  # noqa: E731
+    c_old, c_new = chord(r0), chord(r)
+    if sys.topology == "periodic":  # the last chord wraps around the period
+        c_old[-1] += np.asarray(sys.period_vector)
+        c_new[-1] += np.asarray(sys.period_vector)
+    q = _qmul_rows(_rotation_between(c_old, c_new), q0)
+    kwargs = {}
+    if sys.cyclic and sys.has_fluid:
+        kwargs["flow_speed"] = case.fluid.inflow_value()
+    moving = ini.perturbation_velocity > 0 or ini.shape == "wave"
+    return make_state(sys, position=r, quaternion=q, velocity=v if moving else None, **kwargs)
+
+
+def _qmul_rows(p, q):
+    return np.stack([_qmul(pi, qi) for pi, qi in zip(p, q, strict=True)])
+
+
+# ---------------------------------------------------------------------------------------------
+# time integration
+
+
+def integrator(case: Case, sys=None):
+    """The integrator of ``integrator.method`` with its time step Δt (s).
+
+    implicit: :class:`~flexitube.dynamics.implicit.ImplicitMidpoint`, Δt = time_step or
+    output.every / 10. explicit: the simulator's explicit integrator, Δt = time_step or
+    ``safety`` × its stable step.
+    """
+    cfg = case.integrator
+    every = case.save_every
+    if cfg.method == "implicit":
+        from flexitube.dynamics.implicit import ImplicitMidpoint
+
+        dt = cfg.time_step if cfg.time_step is not None else every / 10
+        return ImplicitMidpoint(dt=float(dt), tol=cfg.tolerance, max_iter=cfg.max_iterations)
+    try:
+        from flexitube.dynamics import explicit
+    except ImportError:
+        raise ParameterError("integrator.method", 'the explicit integrator is not available '
+                             'in this version; use "implicit"', "explicit") from None
+    sys = system(case) if sys is None else sys
+    dt = cfg.time_step
+    if dt is None:
+        dt = cfg.safety * float(explicit.stable_time_step(sys))
+    return explicit.ExplicitVerlet(dt=float(dt))
+
+
+def _save_every(case: Case, dt: float) -> int:
+    return max(1, int(round(case.save_every / dt)))
+
+
+def engine(case: Case) -> Engine:
+    """Everything :func:`~flexitube.case.runner.run_case` needs to simulate ``case``."""
+    from flexitube.dynamics.simulate import simulate
+    from flexitube.dynamics.state import reference_config
+    from flexitube.io.schema import VARIABLES
+
+    place = Placement.of(case)
+    sys = system(case)
+    integ = integrator(case, sys)
+    state0 = initial_state(case, sys)
+    dt = float(integ.dt)
+    save_every = _save_every(case, dt)
+    ref = place.origin + np.asarray(reference_config(sys).r) @ place.R.T
+    static = {"s_node": np.asarray(sys.s_node()), "s_element": np.asarray(sys.s_element()),
+              "reference_position": ref}
+
+    # Every chunk of the same size reuses one compiled loop; a shorter last chunk would be
+    # compiled anew (as long as the whole run on a small grid). So the run is extended to a
+    # whole number of chunks and the few frames past run.duration are not saved.
+    t_end = case.run.duration
+    n_frames = int(round(t_end / dt)) // save_every + 1
+    chunk = min(case.output.chunk, n_frames)
+    n_padded = -(-n_frames // chunk) * chunk
+    t1 = (n_padded - 1) * save_every * dt
+
+    def run(callback):
+        def convert(frames):
+            keep = np.asarray(frames["time"]) <= t_end + 0.5 * dt
+            if not keep.any():
+                return
+            kept = {k: np.asarray(v)[keep] for k, v in frames.items()
+                    if k == "time" or k in VARIABLES}
+            callback(place.frame_to_lab(kept))
+
+        sol = simulate(sys, integ, state0, t1=t1, save_every=save_every, callback=convert,
+                       chunk_frames=chunk, throw=False)
+        status = sol.stats.get("status", "ok")
+        return None if status == "ok" else str(status)
+
+    attrs = {"integrator": type(integ).__name__, "time_step_s": dt,
+             "save_every_steps": save_every, "elements": sys.n_elements}
+    return Engine(static=static, t_end=case.run.duration, run=run, attrs=attrs)
+
+
+# ---------------------------------------------------------------------------------------------
+# linear analysis
+
+
+@dataclasses.dataclass(frozen=True)
+class ModesResult:
+    """Eigenvalues of the case linearised about its equilibrium.
+
+    ``modes``: list of dicts with ``eigenvalue`` [Re, Im] (1/s), ``frequency_hz``,
+    ``growth_rate`` (1/s, > 0 unstable), ``damping_ratio`` (−Re λ/|λ|), ``kind``
+    ("oscillatory" or "static"), sorted by frequency; ``stable``; ``verdict`` (one line).
+    """
+
+    case: str
+    modes: list
+    stable: bool
+    verdict: str
+
+    def to_dict(self) -> dict:
+        """JSON-friendly dict."""
+        return dataclasses.asdict(self)
+
+
+def _equilibrium(sys):
+    from flexitube.dynamics.equilibrium import equilibrium
+
+    try:
+        return equilibrium(sys, steps=4)
+    except RuntimeError as exc:
+        raise ParameterError("case", f"no static equilibrium found ({exc})") from None
+
+
+def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
+    """The ``count`` (default ``modes.count``) lowest-frequency modes of ``case`` about its
+    static equilibrium (discrete linearisation, flexitube.dynamics.linearise)."""
+    from flexitube.dynamics.linearise import linearise, modes
+
+    sys = system(case)
+    eq = _equilibrium(sys)
+    md = modes(linearise(sys, eq.state))
+    lam = np.asarray(md.lam)
+    rows = []
+    for value in lam[: count or case.modes.count]:
+        mag = abs(value)
+        static = abs(value.imag) <= 1e-8 * max(1.0, mag)
+        rows.append({
+            "eigenvalue": [float(value.real), float(value.imag)],
+            "frequency_hz": float(abs(value.imag) / (2 * np.pi)),
+            "growth_rate": float(value.real),
+            "damping_ratio": float(-value.real / mag) if mag > 0 else 0.0,
+            "kind": "static" if static else "oscillatory",
+        })
+    k = int(np.argmax(lam.real))
+    worst = lam[k]
+    tol = 1e-9 * max(1.0, float(np.max(np.abs(lam))))
+    stable = bool(worst.real <= tol)
+    if stable:
+        verdict = (f"stable: every growth rate ≤ 0 (least damped: {abs(worst.imag) / 2 / np.pi:.4g}"
+                   f" Hz, rate {worst.real:.3g} 1/s)")
+    elif abs(worst.imag) <= 1e-8 * max(1.0, abs(worst)):
+        verdict = f"unstable by divergence: a static mode grows at {worst.real:.4g} 1/s"
+    else:
+        verdict = (f"unstable by flutter at {abs(worst.imag) / 2 / np.pi:.4g} Hz, growth rate "
+                   f"{worst.real:.4g} 1/s")
+    return ModesResult(case.name, rows, stable, verdict)
+
+
+@dataclasses.dataclass(frozen=True)
+class CriticalResult:
+    """Critical value of a case parameter.
+
+    ``param`` (dotted key), ``value`` (its unit; None if stable over the interval),
+    ``unit``, ``kind`` ("flutter" | "divergence" | None), ``frequency_hz`` of the critical
+    mode, ``interval`` searched, ``dimensionless`` (Païdoussis' u and β at the critical flow
+    speed, when ``param`` is fluid.speed), ``message`` (one line).
+    """
+
+    param: str
+    value: float | None
+    unit: str
+    kind: str | None
+    frequency_hz: float | None
+    interval: list
+    dimensionless: dict
+    message: str
+
+    def to_dict(self) -> dict:
+        """JSON-friendly dict."""
+        return dataclasses.asdict(self)
+
+
+def _unit_of(case: Case, key: str) -> str:
+    from flexitube.case.case import _unit
+
+    parts = tuple(p.split("[")[0] for p in key.split("."))
+    return _unit(parts)
+
+
+def critical_value(case: Case, key: str | None = None, *, low: float | None = None,
+                   high: float | None = None) -> CriticalResult:
+    """Smallest value of the numeric case key ``key`` (default ``critical.param``) in
+    [low, high] at which the equilibrium loses stability (flexitube.dynamics.linearise.
+    critical_parameter: a scan, then Brent's method on the largest growth rate).
+
+    ``low`` defaults to ``critical.low`` or 0; ``high`` to ``critical.high`` or, when not
+    given, the interval is doubled from max(2 × the case value, 1) until stability is lost
+    (at most 6 doublings).
+    """
+    from flexitube.dynamics.linearise import critical_parameter
+
+    key = key or case.critical.param
+    base = case.numeric(key)
+    lo = low if low is not None else (case.critical.low if case.critical.low is not None else 0.0)
+    hi = high if high is not None else case.critical.high
+    if hi is not None and not hi > lo:
+        raise ParameterError("--high", f"must be > the lower end ({lo:g})", hi)
+    fixed = case.with_value("initial.shape", "straight")
+    n_elements = fixed.discretisation.elements
+    if key == "fluid.speed" and fixed.fluid.ramp_time:
+        fixed = fixed.with_value("fluid.ramp_time", 0.0)
+
+    def make(x):
+        return system(fixed.with_value(key, float(x)), elements=n_elements)
+
+    tol = case.critical.tolerance
+    intervals = [(lo, hi)] if hi is not None else []
+    if hi is None:
+        top = max(2 * abs(base), 1.0, lo + 1.0)
+        intervals = [(lo, top * 2**k) for k in range(7)]
+    found = None
+    for a, b in intervals:
+        found = critical_parameter(make, a, b, xtol=tol * max(abs(b), 1e-12))
+        if found is not None:
+            break
+    a, b = intervals[-1] if found is None else (a, b)
+    unit = _unit_of(case, key)
+    u = f" {unit}" if unit else ""
+    if found is None:
+        return CriticalResult(key, None, unit, None, None, [a, b], {},
+                              f"{key}: stable over [{a:g}, {b:g}]{u}")
+    freq = found.frequency / (2 * np.pi) if found.kind == "flutter" else 0.0
+    groups = {}
+    if key == "fluid.speed":
+        g = fixed.with_value(key, found.value).dimensionless()
+        groups = {"u": g["u"], "beta": g["beta"]}
+    what = f"flutter at {freq:.4g} Hz" if found.kind == "flutter" else "divergence"
+    extra = f" (u = {groups['u']:.4g}, β = {groups['beta']:.3g})" if groups else ""
+    return CriticalResult(key, float(found.value), unit, found.kind, float(freq), [a, b],
+                          groups, f"critical {key} = {found.value:.6g}{u}: {what}{extra}")
