@@ -140,3 +140,11 @@ def test_plot_while_the_run_is_still_writing(tmp_path):
         w.append(chunk)
     assert load(tmp_path).attrs["status"] == "running"
     assert run(["plot", str(tmp_path), "--what", "snapshots"]) == 0
+
+
+def test_demo_writes_results_figure_animation_and_viewer(tmp_path, fake_engine, capsys):
+    out = tmp_path / "demo"
+    assert run(["demo", "--out", str(out), "--elements", "8", "--duration", "1.0", "-q"]) == 0
+    for name in ("results.nc", "snapshots.png", "tip.png", "animation.gif", "view.html"):
+        assert (out / name).stat().st_size > 0, name
+    assert load(out).attrs["title"] == "Garden hose fluttering (demo)"
