@@ -291,6 +291,35 @@ def stiffness_sign_curve(tube, speeds, flow_speed: float = 0.0) -> np.ndarray:
     return (K - J * c * c) / (2 * A0 * aK)
 
 
+def _lobe_gap(theta_max: float, n: int = 20001) -> float:
+    """min over height of x_rise(y) + D − x_fall(y) for the unit elastica (ω_p = 1)."""
+    from scipy.special import ellipk
+
+    from flexitube.waves.elastica import elastica_closed_form
+
+    mod = math.sin(theta_max / 2)
+    L = 4 * ellipk(mod * mod)
+    xi = np.linspace(0, L, n)
+    _, x, y, _ = elastica_closed_form(xi, mod, 1.0)
+    i = int(np.argmax(y))
+    yr, xr = y[: i + 1], x[: i + 1]  # rising half (θ ≥ 0): y increases monotonically
+    yf, xf = y[i:][::-1], x[i:][::-1]  # falling half, reordered by increasing y
+    ys = np.linspace(0.05 * y[i], 0.9999 * y[i], 4000)
+    return float(np.min(np.interp(ys, yr, xr) + x[-1] - np.interp(ys, yf, xf)))
+
+
+def self_intersection_amplitude() -> float:
+    """Amplitude (rad) beyond which the periodic elastica (zero thickness) crosses itself.
+
+    Adjacent lobes (falling half of one period, rising half of the next, shifted by the
+    spatial period D) first touch at θ_max ≈ 2.0515 rad (117.5°), before the figure-eight
+    (130.7°, D = 0). Scale invariant; found by Brent's method on the lobe gap.
+    """
+    from scipy.optimize import brentq
+
+    return float(brentq(_lobe_gap, 1.9, 2.2, xtol=1e-10))
+
+
 def self_contact_amplitude(wavelength: float, tube_radius: float, tol: float = 1e-6) -> float:
     """Smallest amplitude θ_max (rad) at which an elastica wave of ξ-period Λ (m) touches itself.
 

@@ -253,3 +253,74 @@ def continuation(
                 bad = mid
         limit = 0.5 * (good + bad)
     return Branch(parameter, vals, loads, waves, stopped, reason, limit)
+
+
+def box_wave(
+    tube,
+    *,
+    speed: float,
+    domain_length: float,
+    n_waves: int = 1,
+    flow_speed: float = 0.0,
+    pressure: float = 0.0,
+    amplitude_guess: float | None = None,
+    rtol: float = 1e-12,
+) -> PlanarWave:
+    """Family (c) wave that fits a periodic box whose period equals its reference length.
+
+    A straight periodic domain of reference length L with period vector L e_x (the
+    simulator's ``topology="periodic"``) holds n waves only if the ξ-period and the spatial
+    period are both L/n: Λ = D_x = L/n (the mean stretch compensates the waviness). Solves
+    for the load P (N) and the amplitude θ_max (rad) by Newton's method on (ln P, θ_max).
+    Inextensible waves (D < Λ) can never fit; extensible ones need a sliding tension
+    (T = m_t c² + ρ m0²/Q) large enough to stretch the tube by ~θ_max²/4.
+    """
+    from scipy.optimize import root
+
+    n = int(n_waves)
+    if n < 1:
+        raise ParameterError("n_waves", "must be an integer >= 1", n_waves)
+    Lw = check_wavelength(domain_length) / n
+    k = wave_constants(tube, speed, flow_speed, pressure)
+    Keff = effective_bending_stiffness(tube, k)
+    # first guess: mean stretch of the straight sliding state ~ θ_max²/4
+    from flexitube.waves.existence import straight_state
+
+    lam = straight_state(tube, speed, flow_speed, pressure, 0.0)[0]
+    if not (math.isfinite(lam) and lam > 1.0):
+        raise NoWaveError(
+            "speed",
+            "the sliding tension does not stretch the tube: no wave "
+            "with spatial period equal to its reference period",
+            speed,
+        )
+    th0 = amplitude_guess if amplitude_guess is not None else min(2.0 * math.sqrt(lam - 1), 2.0)
+    scale_m = abs(Keff) * 10.0
+
+    def F(v):
+        P = math.copysign(math.exp(v[0]), Keff)
+        th = float(v[1])
+        if not 0 < th < math.pi:
+            return [1e3, 1e3]
+        try:
+            Lam, _, _, shift = _orbit(tube, k, P, th, Lw, rtol, scale_m)
+        except NoWaveError:
+            return [1e3, 1e3]
+        return [math.log(Lam / Lw), shift[0] / Lam - 1.0]
+
+    mod = math.sin(th0 / 2)
+    P0 = abs(Keff) * (4.0 * ellipk(mod * mod) / Lw) ** 2
+    sol = root(F, [math.log(P0), th0], method="hybr", options=dict(xtol=1e-13))
+    res = F(sol.x)
+    if not (sol.success or max(abs(r) for r in res) < 1e-10) or max(abs(r) for r in res) > 1e-9:
+        raise NoWaveError("speed", f"no wave fits the box (residual {res})", speed)
+    P = math.copysign(math.exp(sol.x[0]), Keff)
+    return general_wave(
+        tube,
+        speed=speed,
+        amplitude=float(sol.x[1]),
+        load=P,
+        flow_speed=flow_speed,
+        pressure=pressure,
+        rtol=rtol,
+    )

@@ -1,0 +1,93 @@
+"""Family (c): extensible, shearable tube, any area law — shooting, limits, 3D cross-check."""
+
+import math
+
+import numpy as np
+import pytest
+
+from flexitube.waves import (
+    NoWaveError,
+    continuation,
+    elastica_wave,
+    general_wave,
+    hose_tube,
+    spatial_wave,
+)
+from flexitube.waves.common import stiff_limit
+from flexitube.waves.existence import straight_state
+
+TUBE = hose_tube(a_stretch=-0.5, a_curvature=-1e-3)
+KW = dict(speed=5.0, amplitude=1.0, wavelength=0.5, flow_speed=3.0, pressure=1e4)
+
+
+@pytest.fixture(scope="module")
+def wave():
+    return general_wave(TUBE, **KW)
+
+
+def test_period_and_first_integrals(wave):
+    assert wave.wavelength == pytest.approx(0.5, rel=1e-11)
+    p = wave.profile(n=129)
+    var = p.first_integral_variation()
+    assert max(var.values()) < 1e-10, var
+    # the tube stretches (sliding tension) and shears: a genuinely extensible wave
+    assert p.stretch.min() > 1.0 and np.max(np.abs(p.Gamma[:, 1])) > 1e-3
+    # the ODE returns to its start after one period (θ, strains periodic)
+    end = wave.evaluate(np.array([0.0, wave.wavelength]), method="ode")
+    assert abs(end["theta"][1]) < 1e-9 and abs(end["kappa"][1] - end["kappa"][0]) < 1e-8
+
+
+def test_three_dimensional_code_agrees(wave):
+    """The spatial reduced ODE (quaternions, 6 strains) reproduces the planar wave (≤ 1e-9)."""
+    a = wave.strains0
+    s = spatial_wave(
+        TUBE,
+        speed=5.0,
+        flow_speed=3.0,
+        pressure=1e4,
+        load=[wave.load[0], wave.load[1], 0.0],
+        Omega0=[0, 0, a[0]],
+        Gamma0=[a[1], a[2], 0],
+        length=0.5,
+    )
+    xi = np.linspace(0, 0.5, 17)
+    Z, A = s.integrate(xi)
+    ev = wave.evaluate(xi)
+    assert np.max(np.abs(Z[:, 0] - ev["x"])) < 1e-9 * 0.5
+    assert np.max(np.abs(Z[:, 1] - ev["y"])) < 1e-9 * 0.5
+    assert np.max(np.abs(Z[:, 2])) == 0.0
+    assert np.max(np.abs(A[:, 2] - ev["kappa"])) < 1e-9 * np.max(np.abs(ev["kappa"]))
+
+
+def test_stiff_limit_is_the_elastica():
+    """EA, k'GA → ∞: (c) → (a), with the error proportional to the compliance."""
+    kw = dict(KW)
+    a = elastica_wave(hose_tube(area_law="constant"), **kw)
+    errs = []
+    for f in (1e2, 1e3):
+        w = general_wave(stiff_limit(hose_tube(area_law="constant"), f), **kw)
+        errs.append(abs(w.parameters["load"] - a.parameters["load"]))
+    assert errs[1] < 2e-3 * a.parameters["load"]
+    assert errs[0] / errs[1] == pytest.approx(10.0, rel=0.02)
+
+
+def test_small_amplitude_linear_wavenumber():
+    """θ_max → 0: k² = P(Γ̄1 + P/D2)/(K_eff − Jc²) about the straight sliding state (§3.3)."""
+    th = 0.01
+    w = general_wave(TUBE, speed=5.0, amplitude=th, wavelength=0.5, flow_speed=3.0, pressure=1e4)
+    P = w.parameters["load"]
+    lam, d_bend, _, d_shear = straight_state(TUBE, 5.0, 3.0, 1e4, load=P)
+    k2 = P * (lam + P / d_shear) / d_bend
+    assert (2 * math.pi / w.wavelength) ** 2 == pytest.approx(k2, rel=3 * th**2)
+
+
+def test_continuation_and_the_shear_speed_limit():
+    """Amplitude continuation reuses loads; waves end below the sliding state's shear speed."""
+    t = hose_tube()
+    br = continuation(t, "amplitude", [0.5, 1.0, 1.5], speed=5.0, wavelength=0.5, rtol=1e-10)
+    assert br.stopped_at is None and br.values == [0.5, 1.0, 1.5]
+    assert br.loads[0] < br.loads[1] < br.loads[2]  # compression grows with amplitude
+    ok = general_wave(t, speed=15.0, amplitude=0.5, wavelength=0.5, rtol=1e-9)
+    assert ok.parameters["index"] == 0
+    with pytest.raises(NoWaveError, match="singular"):  # straight-state shear speed 15.30 m/s
+        general_wave(t, speed=15.5, amplitude=0.5, wavelength=0.5, rtol=1e-9)

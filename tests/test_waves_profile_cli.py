@@ -1,0 +1,98 @@
+"""Wave profiles as xarray/netCDF and the ``flexitube waves`` command."""
+
+import json
+
+import numpy as np
+import pytest
+import typer
+import xarray as xr
+
+from flexitube.errors import ParameterError
+from flexitube.waves import elastica_wave, hose_tube
+
+
+def _run(argv):
+    """Exit code and stdout of ``flexitube waves ...`` with the CLI's error mapping."""
+    import contextlib
+    import io
+
+    from flexitube.cli import waves as waves_cli
+
+    app = typer.Typer()
+    app.command()(waves_cli.waves)
+    app.command("noop")(lambda: None)  # two commands: the first argument names the command
+    cmd = typer.main.get_command(app)
+    buf = io.StringIO()
+    try:
+        with contextlib.redirect_stdout(buf):
+            cmd.main(args=["waves", *argv], prog_name="flexitube", standalone_mode=False)
+    except ParameterError as exc:
+        return 2, str(exc)
+    except typer.Exit as exc:
+        return exc.exit_code, buf.getvalue()
+    except Exception as exc:  # click usage errors
+        code = getattr(exc, "exit_code", 1)
+        return code, str(exc)
+    return 0, buf.getvalue()
+
+
+def test_profile_to_netcdf_roundtrip(tmp_path):
+    w = elastica_wave(
+        hose_tube(area_law="constant"), speed=5.0, amplitude=1.0, wavelength=0.5, flow_speed=2.0
+    )
+    p = w.profile(n=33)
+    path = tmp_path / "wave.nc"
+    p.to_xarray().to_netcdf(path)
+    ds = xr.load_dataset(path)
+    assert ds["position"].attrs["units"] == "m" and ds["xi"].attrs["units"] == "m"
+    assert ds["pressure"].attrs["units"] == "Pa"
+    np.testing.assert_allclose(ds["position"].values, p.position)
+    np.testing.assert_allclose(ds["curvature"].values, p.curvature)
+    assert ds.attrs["family"] == "a" and ds.attrs["wavelength"] == pytest.approx(0.5)
+    assert json.loads(ds.attrs["parameters_json"])["amplitude"] == 1.0
+
+
+def test_cli_json_plot_and_netcdf(tmp_path):
+    png, nc = tmp_path / "w.png", tmp_path / "w.nc"
+    code, out = _run(
+        [
+            "a",
+            "--speed",
+            "5",
+            "--flow-speed",
+            "3",
+            "--samples",
+            "33",
+            "--json",
+            "--plot",
+            str(png),
+            "--out",
+            str(nc),
+        ]
+    )
+    assert code == 0, out
+    s = json.loads(out)
+    assert s["family"] == "a" and s["wavelength"] == pytest.approx(0.5)
+    assert max(v for v in s["first_integral_variation"].values()) < 1e-10
+    assert png.stat().st_size > 1000 and xr.load_dataset(nc)["xi"].size == 33
+    code, out = _run(["ring", "--speed", "10", "--samples", "17"])
+    assert code == 0 and "family d" in out
+
+
+@pytest.mark.parametrize(
+    "argv,option",
+    [
+        (["a", "--amplitude", "4"], "--amplitude"),
+        (["a", "--a-curvature", "-1e-3"], "--a-curvature"),
+        (["x"], "FAMILY"),
+        (["a", "--speed", "50"], "--speed"),  # the bending speed sqrt(K/J) of the hose
+        (["b", "--samples", "3"], "--samples"),
+        (["d", "--speed", "60"], "--speed"),  # no ring beyond the axial speed
+        (["a", "--plot", "w.pdf"], "--plot"),
+        (["a", "--outer-radius", "0.001"], "--outer-radius"),
+    ],
+)
+def test_cli_bad_input_is_one_line_exit_2(argv, option):
+    code, msg = _run(argv)
+    assert code == 2
+    assert msg.startswith(option) and "\n" not in msg
