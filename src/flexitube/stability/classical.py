@@ -231,16 +231,17 @@ class ClassicalModel:
         self.M, self.C0, self.C1, self.K0, self.K2 = M, C0, C1, K0, K2
 
     def _reduce(self):
-        b = self.bc_rows
-        lam_bc = bool(np.any(self.M[b] != 0) or np.any(self.C0[b] != 0))
-        self.P = None if lam_bc else boundary_reduction(self.K0, b)
+        red = boundary_reduction(self.M, self.C0, self.K0, self.bc_rows)
         self._undamped = not np.any(self.C0 != 0)
-        if self.P is not None:
-            i = self.interior
-            self._C0r = self.C0[i] @ self.P
-            self._C1r = self.C1[i] @ self.P
-            self._K0r = self.K0[i] @ self.P
-            self._K2r = self.K2[i] @ self.P
+        self.P = None
+        if red is not None:
+            P, rows = red
+            Minv = np.linalg.inv(self.M[rows] @ P)
+            self.P = P
+            self._C0r = Minv @ (self.C0[rows] @ P)
+            self._C1r = Minv @ (self.C1[rows] @ P)
+            self._K0r = Minv @ (self.K0[rows] @ P)
+            self._K2r = Minv @ (self.K2[rows] @ P)
 
     # -- operators --------------------------------------------------------------------------
     @property

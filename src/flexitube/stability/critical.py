@@ -21,7 +21,9 @@ Algorithm (docs/theory/classical.md §4):
    by refining every strict local extremum of the samples (a local maximum of g among unstable
    samples may hide a stable window, a local minimum among stable samples an unstable one) with
    a bounded scalar optimisation of g and splitting the interval at the extremum;
-3. every crossing is root-refined with Brent's method (``brentq``) to ``xtol``;
+3. every crossing is root-refined with Brent's method (``brentq``) to ``xtol``: on
+   min_j Im ω_j itself when the crossing is transversal (so the tolerance does not bias it), on
+   g when the instability starts from exactly neutral modes (coalescence, divergence);
 4. each crossing is classified as *divergence* when the critical mode has Re ω = 0 (an
    eigenvalue through ω = 0) and *flutter* otherwise; the frequency is |Re ω| of the mode with the
    smallest Im ω at the crossing.
@@ -176,13 +178,19 @@ def stability_map(
         raise ParameterError("u_max", f"must be > {u_min}", u_max)
     if not du > 0:
         raise ParameterError("du", "must be > 0", du)
-    cache: dict[float, float] = {}
+    cache: dict[float, np.ndarray] = {}
 
-    def g(u: float) -> float:
+    def spec(u: float) -> np.ndarray:
         u = float(u)
         if u not in cache:
-            cache[u] = margin(spectrum(u), atol, rtol)
+            cache[u] = np.asarray(spectrum(u))
         return cache[u]
+
+    def g(u: float) -> float:
+        return margin(spec(u), atol, rtol)
+
+    def g0(u: float) -> float:  # the untolerated margin min Im ω
+        return margin(spec(u), 0.0, 0.0)
 
     m = max(2, int(math.ceil((u_max - u_min) / du)) + 1)
     us = list(np.linspace(u_min, u_max, m))
@@ -217,16 +225,23 @@ def stability_map(
         ga, gb = gs[k], gs[k + 1]
         if (ga >= 0) == (gb >= 0):
             continue
-        if ga == 0 or gb == 0:
-            root = a if ga == 0 else b
-        else:
-            root = brentq(g, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps)
-        # the crossing mode: just on the unstable side of the root
         loses = ga >= 0
+        # A mode that crosses Im ω = 0 transversally is located at Im ω = 0 exactly (g0);
+        # the tolerance only decides stability, and locates the onset from an exactly
+        # neutral state (coalescence, divergence from neutral modes), where g0 has no sign
+        # change on the stable side.
+        stable_side, other = (a, b) if loses else (b, a)
+        f = g0 if g0(stable_side) > 0 and g0(other) < 0 else g
+        fa, fb = f(a), f(b)
+        if fa == 0 or fb == 0:
+            root = a if fa == 0 else b
+        else:
+            root = brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps)
+        # the crossing mode: just on the unstable side of the root
         side = b if loses else a
         probe = root + (1 if loses else -1) * min(1e-8, 0.5 * abs(side - root))
-        w = _critical_mode(np.asarray(spectrum(root)), atol, rtol)
-        w_probe = _critical_mode(np.asarray(spectrum(probe)), atol, rtol)
+        w = _critical_mode(spec(root), atol, rtol)
+        w_probe = _critical_mode(spec(probe), atol, rtol)
         kind = "divergence" if _kind(w) == "divergence" or _kind(w_probe) == "divergence" \
             else "flutter"
         if kind == "divergence":
@@ -239,7 +254,7 @@ def stability_map(
     else:
         first = None
     if not stable0:
-        w0 = _critical_mode(np.asarray(spectrum(u_min)), atol, rtol)
+        w0 = _critical_mode(spec(u_min), atol, rtol)
         u_cr, kind = float(u_min), _kind(w0)
         omega_cr = 0.0 if kind == "divergence" else w0.real
         after = crossings

@@ -4,17 +4,18 @@ Generic linear algebra for the finite-length stability models (docs/theory/class
 
 * rows ``bc_rows`` of (M, C, K) are boundary conditions (row replacement); the other rows are
   collocation equations whose M-block is the identity (collocation of η̈);
-* when the boundary rows do not involve λ (their M- and C-rows vanish) the boundary unknowns
-  are eliminated exactly, φ = P φ_i (:func:`boundary_reduction`), which removes the
-  2·(number of BC rows) infinite eigenvalues a singular companion pencil would carry, and the
-  reduced problem λ² φ_i + λ C_r φ_i + K_r φ_i = 0 is linearised as the standard eigenproblem of
-  the first companion matrix (:func:`companion_eig`)
+* the boundary unknowns are eliminated exactly with the boundary rows that do not involve λ,
+  φ = P y (:func:`boundary_reduction`; a row with an end mass stays an equation for the end
+  displacement, with mass μ_e), which removes the infinite eigenvalues a singular companion
+  pencil would carry; the reduced problem (with M_r = M[rows] P regular)
+  λ² y + λ C_r y + K_r y = 0, C_r = M_r⁻¹ C[rows] P, K_r = M_r⁻¹ K[rows] P, is linearised as
+  the standard eigenproblem of the first companion matrix (:func:`companion_eig`)
 
-      A = [[0, I], [−K_r, −C_r]],   eigenvalues λ,  eigenvectors (φ_i, λ φ_i);
+      A = [[0, I], [−K_r, −C_r]],   eigenvalues λ,  eigenvectors (y, λ y);
 
-* otherwise (λ-dependent boundary rows: end mass, Kelvin–Voigt shear with end loads) the full
-  companion pencil (A, B) = ([[0, I], [−K, −C]], [[I, 0], [0, M]]) is solved by QZ and the
-  infinite eigenvalues (B singular) are dropped (:func:`pencil_eig`);
+* otherwise (a λ-dependent boundary row without mass: Kelvin–Voigt shear with an end load or
+  spring) the full companion pencil (A, B) = ([[0, I], [−K, −C]], [[I, 0], [0, M]]) is solved
+  by QZ and the infinite eigenvalues (B singular) are dropped (:func:`pencil_eig`);
 * when C ≡ 0 the problem is one in μ = −λ² (half the size), solved as a real eigenproblem, so
   a real ω comes out exactly real: needed to see that an undamped, non-gyroscopic system
   (Beck's column, β = 0) is neutrally stable rather than stable/unstable at round-off.
@@ -30,24 +31,44 @@ import scipy.linalg as sla
 __all__ = ["boundary_reduction", "companion_eig", "pencil_eig"]
 
 
-def boundary_reduction(K: np.ndarray, bc_rows) -> np.ndarray | None:
-    """Matrix P with φ = P φ_i for every φ satisfying the boundary rows of K (K[bc_rows] φ = 0).
+def boundary_reduction(M: np.ndarray, C: np.ndarray, K: np.ndarray, bc_rows):
+    """Eliminate the boundary unknowns of row-replaced (M, C, K): φ = P y.
 
-    The unknowns eliminated are those at the indices ``bc_rows`` (the nodes whose collocation
-    rows were replaced), φ_b = −K_bb⁻¹ K_bi φ_i.  Returns None when K_bb is numerically singular
-    (then use :func:`pencil_eig`).
+    Boundary rows without λ ("static": zero M and C rows) are solved for as many unknowns at
+    the boundary nodes ``bc_rows``; a boundary row with a mass term ("dynamic", e.g. an end
+    mass, M-row −μ_e e_N) keeps the node of its largest M entry as an unknown and stays an
+    equation.  Returns ``(P, rows)``: φ = P y for every φ satisfying the static rows, and the
+    equation rows (collocation rows + dynamic rows) such that M[rows] @ P is square and
+    regular; or None when that is impossible (a λ-dependent row without mass, or a singular
+    boundary block) -- then use :func:`pencil_eig`.
     """
     n = K.shape[0]
-    b = np.asarray(bc_rows, dtype=int)
-    i = np.setdiff1d(np.arange(n), b)
-    Kbb = K[np.ix_(b, b)]
-    if np.linalg.cond(Kbb) > 1e13:
+    b = [int(r) for r in bc_rows]
+    dyn = [r for r in b if np.any(M[r] != 0) or np.any(C[r] != 0)]
+    stat = [r for r in b if r not in dyn]
+    own = []
+    for r in dyn:
+        if not np.any(M[r] != 0):
+            return None
+        own.append(int(np.argmax(np.abs(M[r]))))
+    elim = [node for node in b if node not in own]
+    if len(elim) != len(stat) or len(set(own)) != len(own):
         return None
-    E = -np.linalg.solve(Kbb, K[np.ix_(b, i)])
-    P = np.zeros((n, len(i)), dtype=E.dtype)
-    P[b] = E
-    P[i, np.arange(len(i))] = 1.0
-    return P
+    keep = np.setdiff1d(np.arange(n), elim)
+    rows = np.sort(np.concatenate([np.setdiff1d(np.arange(n), b), dyn]).astype(int))
+    if stat:
+        Kbb = K[np.ix_(stat, elim)]
+        if np.linalg.cond(Kbb) > 1e13:
+            return None
+        E = -np.linalg.solve(Kbb, K[np.ix_(stat, keep)])
+    else:
+        E = np.zeros((0, len(keep)))
+    P = np.zeros((n, len(keep)), dtype=E.dtype)
+    P[elim] = E
+    P[keep, np.arange(len(keep))] = 1.0
+    if np.linalg.cond(M[rows] @ P) > 1e13:
+        return None
+    return P, rows
 
 
 def companion_eig(Kr: np.ndarray, Cr: np.ndarray | None, vectors: bool = False):
