@@ -21,8 +21,9 @@ app = typer.Typer(
 
 
 def _register() -> None:
-    from flexitube.cli import stability
+    from flexitube.cli import dispersion, stability
 
+    stability.app.command("dispersion")(dispersion.dispersion)
     app.add_typer(stability.app, name="stability")
 
     from flexitube.cli import results, simulation  # case files and results (issue 5)

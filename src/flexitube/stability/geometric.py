@@ -335,3 +335,33 @@ def dimensionless_stability(beta: float, bc: str = "clamped-free", *, u_max: flo
     u_max = check_range("u_max", u_max, 0.0, None, lo_open=True)
     spec = dimensionless_spectrum_function(beta, bc, **groups)
     return stability_map(spec, u_max, du=du, xtol=xtol)
+
+
+#: Default dimensionless groups of the geometric model on the command line: the rubber garden
+#: hose of model.md §7F (r_i = 8 mm, r_o = 11 mm, E = 3 MPa, ν = 0.5, L = 1 m), where
+#: σ_s = k'GA L²/EI ≈ 3.6e3, σ_a = EA L²/EI ≈ 2.16e4, j = 𝕀/((m+M)L²) ≈ 2.4e-5.
+CLI_DEFAULTS = {"shear": 3.6e3, "axial": 2.16e4, "rotary_inertia": 2.4e-5,
+                "a_stretch": 0.0, "a_curvature": 0.0}
+
+_UNSUPPORTED = ("gamma", "alpha", "sigma", "foundation", "end_mass", "end_spring")
+
+
+def cli_spectrum_function(opts: dict):
+    """``spectrum(u)`` for ``flexitube stability critical --model geometric`` (Païdoussis u).
+
+    ``opts`` holds the parsed CLI options: ``bc``, ``beta``, ``tension`` Γ_T, ``pressure`` Π,
+    ``resolution`` (None: 40) and the geometric groups of :data:`CLI_DEFAULTS`. Gravity,
+    damping, foundation and end masses/springs belong to the classical model only.
+    """
+    for name in _UNSUPPORTED:
+        if float(opts.get(name) or 0.0) != 0.0:
+            flag = "--" + name.replace("_", "-")
+            raise ParameterError(flag, "must be 0 with --model geometric (classical model only)",
+                                 opts[name])
+    groups = {k: float(opts[k]) if opts.get(k) is not None else v
+              for k, v in CLI_DEFAULTS.items()}
+    if opts.get("resolution") is None:
+        opts["resolution"] = 40
+    return dimensionless_spectrum_function(
+        float(opts["beta"]), opts["bc"], pressure=float(opts.get("pressure") or 0.0),
+        tension=float(opts.get("tension") or 0.0), resolution=int(opts["resolution"]), **groups)
