@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -172,6 +173,7 @@ class Branch:
     omega: np.ndarray
     folds: list[tuple[float, float]]
     x: np.ndarray
+    t: np.ndarray
     closed: bool = False
 
 
@@ -270,19 +272,35 @@ def trace_branch(model: ClassicalModel, u0: float, omega0: float, beta0: float, 
     s = X[:, 2 * m + 2]
     ds = np.array([t[2 * m + 2] for t in ts])
     folds = []
-    for k in range(len(ds) - 1):
+    rows, tans = list(X), list(ts)
+    for k in reversed(range(len(ds) - 1)):
         if ds[k] * ds[k + 1] < 0:
-            folds.append(_refine_fold(h, X, k))
+            xf = _refine_fold(h, X, k)
+            if xf is None:
+                continue
+            folds.append((float(xf[2 * m + 2] ** 2), float(xf[2 * m + 1])))
+            # the fold tip joins the polyline, so lines β = const near it meet both branches
+            try:
+                tf = h.tangent(xf, _normalise(h, xf)[1], ts[k])
+            except np.linalg.LinAlgError:
+                tf = ts[k]
+            rows.insert(k + 1, xf)
+            tans.insert(k + 1, tf)
+    folds.reverse()
+    X, ts = np.array(rows), tans
+    s = X[:, 2 * m + 2]
     return Branch(beta=s * s, u=X[:, 2 * m + 1].copy(), omega=X[:, 2 * m].copy(), folds=folds,
-                  x=X, closed=closed)
+                  x=X, t=np.array(ts), closed=closed)
 
 
-def _refine_fold(h: _Hopf, X: np.ndarray, k: int) -> tuple[float, float]:
-    """Fold (β, u) between branch points k and k+1: extremum of s(u) at fixed-u corrections.
+def _refine_fold(h: _Hopf, X: np.ndarray, k: int):
+    """Fold point (full unknowns) between branch points k and k+1, or None.
 
     Near a fold in β the curve is a smooth graph s(u) with an extremum; each evaluation solves
     the augmented system at fixed u (Newton), and a bounded Brent search finds the extremum.
     """
+    from scipy.optimize import minimize_scalar
+
     m = h.m
     lo = max(k - 1, 0)
     hi = min(k + 2, len(X) - 1)
@@ -291,22 +309,22 @@ def _refine_fold(h: _Hopf, X: np.ndarray, k: int) -> tuple[float, float]:
     is_max = ss[np.argmax(ss)] > max(ss[0], ss[-1])
     sign = -1.0 if is_max else 1.0
     row = _unit(None, m, 1)
-    best = {}
+    found = {}
 
     def f(u):
         j = int(np.argmin(np.abs(us - u)))
         xg, c = _normalise(h, X[lo + j])
         xr, ok, _ = h.solve(xg, c, row, u)
-        val = xr[2 * m + 2] if ok else (ss.max() if not is_max else ss.min())
-        best[u] = val
-        return sign * val
+        if not ok:
+            return sign * (ss.min() if is_max else ss.max())
+        found[u] = xr
+        return sign * xr[2 * m + 2]
 
-    from scipy.optimize import minimize_scalar
-
-    a, b = float(us.min()), float(us.max())
-    res = minimize_scalar(f, bounds=(a, b), method="bounded", options={"xatol": 1e-9})
-    sf = best.get(res.x, sign * res.fun)
-    return float(sf * sf), float(res.x)
+    res = minimize_scalar(f, bounds=(float(us.min()), float(us.max())), method="bounded",
+                          options={"xatol": 1e-9})
+    if res.x not in found:
+        return None
+    return _normalise(h, found[res.x])[0]
 
 
 # -- the neutral curve ------------------------------------------------------------------------
@@ -403,7 +421,7 @@ def neutral_curve(
     ``pipe`` gives the other parameters (its β is ignored); ``points`` β values (uniform grid)
     for the envelope; ``u_max`` the top of the u range; ``n`` the Chebyshev degree (default
     :func:`~.classical.auto_resolution` for u_max); ``seeds`` the β lines scanned for seed
-    points (default 5 lines spread over the range); ``verify`` re-checks every interval of
+    points (default 4 lines spread over the range); ``verify`` re-checks every interval of
     every β with a direct eigenvalue count (slow; for tests).  Dimensionless groups.
     """
     beta_min = check_range("beta_min", beta_min, 0.0, 1.0)
@@ -420,13 +438,20 @@ def neutral_curve(
     # 1. seeds and branches
     if seeds is None:
         lo = beta_min if not (undamped and beta_min == 0) else min(0.02, 0.5 * beta_max)
-        seeds = np.linspace(lo, beta_max, 5)
+        seeds = np.linspace(lo, beta_max, 4)
     branches: list[Branch] = []
     pending = []
-    for bs in seeds:
+
+    def scan(bs):
+        # coarse: a seed only has to land on each branch once; Newton refines it
         s_b = math.sqrt(float(bs))
-        res = stability_map(lambda u, s_b=s_b: model.omega(u, s_b), u_max, du=0.25,
-                            xtol=1e-7, refine_extrema=False)
+        return bs, stability_map(lambda u: model.omega(u, s_b), u_max, du=0.4, xtol=1e-6,
+                                 refine_extrema=False)
+
+    # LAPACK releases the GIL: the seed scans run two at a time on two cores
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        scans = list(pool.map(scan, seeds))
+    for bs, res in scans:
         for cr in res.crossings:
             if cr.kind == "flutter":
                 pending.append((float(bs), cr.u, abs(cr.omega.real)))
@@ -510,12 +535,47 @@ def _intersections(h: _Hopf, branches: list[Branch], s: float):
             xg, c = _normalise(h, xg)
             xr, ok, _ = h.solve(xg, c, row, s)
             u_lo, u_hi = sorted((X[k, 2 * m + 1], X[k + 1, 2 * m + 1]))
-            pad = 0.5 * (u_hi - u_lo) + 1e-7
+            pad = 1e-7 * (1.0 + u_hi)
             if not ok or not (u_lo - pad <= xr[2 * m + 1] <= u_hi + pad):
-                xr = xg  # ill-conditioned at a fold exactly: keep the interpolation
+                # near a fold Newton at fixed β may jump to the neighbouring branch: locate the
+                # root along the segment instead (arclength-parametrised corrections)
+                xr = _segment_root(h, b, k, s)
             dw = h.domega_du(xr)
             out.append((float(xr[2 * m + 1]), bool(dw.imag < 0), float(xr[2 * m])))
     return out
+
+
+def _segment_root(h: _Hopf, b: Branch, k: int, s_target: float):
+    """Point of branch segment k where s = s_target, by Brent's method on the arclength σ.
+
+    x(σ) is the curve point on the hyperplane t_k·(x − x_k) = σ ((s, u) projection), each a
+    Newton correction; s(σ) − s_target changes sign over the segment.  Falls back to linear
+    interpolation if a correction fails.
+    """
+    from scipy.optimize import brentq
+
+    m = h.m
+    xk, dx = b.x[k], b.x[k + 1] - b.x[k]
+    row = np.zeros(2 * m + 3)
+    row[2 * m + 1:] = b.t[k][2 * m + 1:]
+    end = float(row @ dx)
+    _, c = _normalise(h, xk)
+    found = {}
+
+    def F(sig):
+        xg = xk + (sig / end) * dx
+        xr, ok, _ = h.solve(xg, c, row, row @ xk + sig)
+        if not ok:
+            raise RuntimeError
+        found[sig] = xr
+        return xr[2 * m + 2] - s_target
+
+    try:
+        sig = brentq(F, 0.0, end, xtol=1e-12 * max(1.0, abs(end)))
+        return found[sig] if sig in found else found[min(found, key=lambda v: abs(v - sig))]
+    except (RuntimeError, ValueError):
+        th = (s_target - xk[2 * m + 2]) / dx[2 * m + 2]
+        return xk + th * dx
 
 
 def _envelope(cands, n0: int, u_max: float):
