@@ -91,3 +91,40 @@ def test_continuation_and_the_shear_speed_limit():
     assert ok.parameters["index"] == 0
     with pytest.raises(NoWaveError, match="singular"):  # straight-state shear speed 15.30 m/s
         general_wave(t, speed=15.5, amplitude=0.5, wavelength=0.5, rtol=1e-9)
+
+
+def test_reduced_equations_derive_from_the_routhian(wave):
+    """n − TΓ = ∂ℛ/∂Γ and m − c²𝕀Ω = ∂ℛ/∂Ω with ℛ of waves.md (2.9), and the Hamiltonian
+    ⟨𝔪,Ω⟩ + ⟨ΛᵀN,Γ⟩ − ℛ is constant along the wave."""
+    import jax
+
+    from flexitube._jax import jnp
+    from flexitube.model.lagrangian import elastic_energy_density, tube_volume_density
+    from flexitube.waves.reduced import constitutive_residual
+
+    k = wave.constants
+    rho, mt = TUBE.fluid_density, TUBE.mass_per_length
+
+    def routhian(O, G):
+        q = tube_volume_density(TUBE, O, G)
+        return (
+            elastic_energy_density(TUBE, O, G)
+            - 0.5 * k.c**2 * jnp.sum(TUBE.rotary_inertia * O * O)
+            - 0.5 * mt * k.c**2 * jnp.sum(G * G)
+            - k.PB * q
+            - 0.5 * rho * k.m0**2 * jnp.sum(G * G) / q
+        )
+
+    O = jnp.array([0.3, -2.0, 7.0])
+    G = jnp.array([1.05, 0.02, -0.03])
+    dO, dG = jax.grad(routhian, argnums=(0, 1))(O, G)
+    r_m, r_n = constitutive_residual(TUBE, k, O, G, jnp.zeros(3), jnp.zeros(3))
+    np.testing.assert_allclose(np.asarray(dO), np.asarray(r_m), rtol=1e-12)
+    np.testing.assert_allclose(np.asarray(dG), np.asarray(r_n), rtol=1e-12)
+    p = wave.profile(n=65)
+    R = jax.vmap(routhian)(jnp.asarray(p.Omega), jnp.asarray(p.Gamma))
+    mm = p.moment[:, 2] - k.c**2 * float(TUBE.rotary_inertia[2]) * p.Omega[:, 2]
+    th = p.angle
+    NbG = (np.cos(th) * p.Gamma[:, 0] - np.sin(th) * p.Gamma[:, 1]) * p.load[0]
+    ham = mm * p.Omega[:, 2] + NbG - np.asarray(R)
+    assert np.ptp(ham) < 1e-10 * np.max(np.abs(p.tension))

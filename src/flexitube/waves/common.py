@@ -18,7 +18,6 @@ import math
 
 import numpy as np
 
-from flexitube._jax import jnp
 from flexitube.errors import ParameterError, check_range
 from flexitube.model.cross_section import StrainArea
 from flexitube.model.tube import Tube
@@ -61,14 +60,9 @@ def effective_bending_stiffness(tube, k: WaveConstants) -> float:
     Equals K − J c² − 2 A0 a_κ p0 for the polynomial law (the pressure couple, model.md §3);
     computed by autodiff of the model.
     """
-    import jax
+    from flexitube.waves.reduced import bending_stiffness_at
 
-    from flexitube.waves.reduced import planar_residual
-
-    def g(kap):
-        return planar_residual(jnp.array([kap]), tube, k, jnp.zeros(2), 0.0, 0.0, True)[0]
-
-    return float(jax.grad(g)(0.0))
+    return float(bending_stiffness_at(tube, k, 0.0))
 
 
 def check_amplitude(theta_max: float, hi: float = math.pi) -> float:

@@ -21,7 +21,6 @@ import numpy as np
 from scipy.optimize import brentq
 from scipy.special import ellipe, ellipj, ellipk, elliprd, elliprf
 
-from flexitube._jax import jnp
 from flexitube.errors import ParameterError
 from flexitube.model.cross_section import ConstantArea
 from flexitube.waves.common import (
@@ -33,7 +32,7 @@ from flexitube.waves.common import (
 )
 from flexitube.waves.planar import PlanarWave
 from flexitube.waves.profile import NoWaveError
-from flexitube.waves.reduced import planar_residual
+from flexitube.waves.reduced import bending_moment
 
 #: modulus of the figure-eight elastica, 2E(k) = K(k)
 FIGURE_EIGHT_MODULUS = float(
@@ -134,7 +133,7 @@ def elastica_wave(
     Nc = np.array([-P, 0.0])
     kappa0 = 2.0 * mod * omega
     # 𝔪₃ at ξ = 0 from the model (m₃ − c²J₃κ at κ0), so the ODE start matches the closed form.
-    mm0 = float(planar_residual(jnp.array([kappa0]), tube, k, jnp.asarray(Nc), 0.0, 0.0, True)[0])
+    mm0 = float(bending_moment(tube, k, kappa0))
     D = (8.0 * Ek - 4.0 * Kk) / omega
 
     def closed_form(xi):

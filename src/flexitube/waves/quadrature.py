@@ -36,7 +36,7 @@ from flexitube.waves.common import (
 )
 from flexitube.waves.planar import PlanarWave
 from flexitube.waves.profile import NoWaveError
-from flexitube.waves.reduced import flow_fields, planar_residual
+from flexitube.waves.reduced import bending_moment, flow_fields, planar_residual
 
 _GL_W = 48  # Gauss–Legendre nodes for W(κ) = ∫₀^κ G (G is analytic: exponential convergence)
 
@@ -306,7 +306,7 @@ def quadrature_wave(
     P = orbit.P
     Nc = np.array([-P, 0.0])
     kap0 = orbit.kappa_plus
-    mm0 = float(_G(tube, k, kap0))
+    mm0 = float(bending_moment(tube, k, kap0))
     return PlanarWave(
         family="b",
         tube=tube,

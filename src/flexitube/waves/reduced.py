@@ -116,6 +116,18 @@ def planar_residual(a, tube, k, Nc, theta, mm3, inextensible: bool):
     return jnp.array([r_m[2], r_n[0], r_n[1]])
 
 
+@jax.jit
+def bending_moment(tube, k, kappa):
+    """𝔪₃ = m₃ − c²J₃κ (N m) of the inextensible tube (Γ = E1) at curvature κ (1/m)."""
+    return planar_residual(jnp.array([kappa]), tube, k, jnp.zeros(2), 0.0, 0.0, True)[0]
+
+
+@jax.jit
+def bending_stiffness_at(tube, k, kappa):
+    """∂𝔪₃/∂κ (N m²) of the inextensible tube at curvature κ (1/m)."""
+    return jax.grad(lambda q: bending_moment(tube, k, q))(kappa)
+
+
 def _det(J):
     """Determinant; closed form for n ≤ 3 (avoids LAPACK calls, which dominate on CPU)."""
     n = J.shape[0]

@@ -133,10 +133,23 @@ class UniformWave:
         )
 
 
-def ring_roots(tube, k: WaveConstants, kappa0: float, lam_max: float = 4.0, n: int = 800):
-    """All stretches Γ1 ∈ (0, lam_max] solving the hoop balance (sign changes, then Brent)."""
+@jax.jit
+def _ring_volume(tube, kappa0, lam):
+    return tube_volume_density(tube, jnp.array([0.0, 0.0, kappa0]), jnp.array([lam, 0.0, 0.0]))
+
+
+_ring_volume_many = jax.jit(jax.vmap(_ring_volume, in_axes=(None, None, 0)))
+
+
+def ring_roots(tube, k: WaveConstants, kappa0: float, lam_max: float = 10.0, n: int = 2000):
+    """All stretches Γ1 ∈ (0, lam_max] with a positive flow area solving the hoop balance.
+
+    Sign changes of the hoop residual on n points, refined by Brent's method.
+    """
     lam = np.linspace(lam_max / n, lam_max, n)
     f = np.asarray(_hoop_many(tube, k, float(kappa0), jnp.asarray(lam)))
+    f = np.where(np.asarray(_ring_volume_many(tube, float(kappa0), jnp.asarray(lam))) > 0, f,
+                 np.nan)
     roots = []
     for i in range(n - 1):
         if np.isfinite(f[i]) and np.isfinite(f[i + 1]) and f[i] * f[i + 1] < 0:
