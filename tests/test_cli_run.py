@@ -30,6 +30,11 @@ def case_file(tmp_path):
     return p
 
 
+@pytest.fixture(autouse=True)
+def _no_compilation_cache(monkeypatch):
+    monkeypatch.setenv("FLEXITUBE_CACHE_DIR", "")  # keep JAX's configuration untouched
+
+
 @pytest.fixture
 def fake_engine(monkeypatch):
     engines = []

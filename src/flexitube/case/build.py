@@ -182,7 +182,7 @@ def system(case: Case, *, elements: int | None = None):
     ``elements`` overrides ``discretisation.elements``. Gravity and point loads are rotated
     into the simulator's frame (module docstring).
     """
-    from flexitube.dynamics.system import tube_system
+    from flexitube.dynamics import tube_system
 
     place = Placement.of(case)
     N = elements or case.discretisation.elements
@@ -203,6 +203,8 @@ def system(case: Case, *, elements: int | None = None):
         kelvin_voigt=case.loads.kelvin_voigt,
         drag=case.loads.external_damping,
         loads=_point_loads(case, place, N),
+        # the explicit integrator needs a diagonal (lumped) mass matrix
+        lumped_mass=case.integrator.method == "explicit",
     )
 
 
@@ -312,8 +314,8 @@ def integrator(case: Case, sys=None):
     """The integrator of ``integrator.method`` with its time step Δt (s).
 
     implicit: :class:`~flexitube.dynamics.implicit.ImplicitMidpoint`, Δt = time_step or
-    output.every / 10. explicit: the simulator's explicit integrator, Δt = time_step or
-    ``safety`` × its stable step.
+    output.every / 10. explicit: :class:`~flexitube.dynamics.explicit.ExplicitVerlet`
+    (tubes without fluid), Δt = time_step or ``safety`` × its stable step.
     """
     cfg = case.integrator
     every = case.save_every
@@ -322,16 +324,20 @@ def integrator(case: Case, sys=None):
 
         dt = cfg.time_step if cfg.time_step is not None else every / 10
         return ImplicitMidpoint(dt=float(dt), tol=cfg.tolerance, max_iter=cfg.max_iterations)
-    try:
-        from flexitube.dynamics import explicit
-    except ImportError:
-        raise ParameterError("integrator.method", 'the explicit integrator is not available '
-                             'in this version; use "implicit"', "explicit") from None
+    from flexitube.dynamics import ExplicitVerlet
+
     sys = system(case) if sys is None else sys
+    try:
+        ExplicitVerlet.check(sys)
+    except ParameterError as exc:
+        raise ParameterError("integrator.method", f'"explicit" not possible here: {exc}; '
+                             'use "implicit"', "explicit") from None
     dt = cfg.time_step
     if dt is None:
-        dt = cfg.safety * float(explicit.stable_time_step(sys))
-    return explicit.ExplicitVerlet(dt=float(dt))
+        from flexitube.dynamics import initial_state as rest
+
+        dt = cfg.safety * float(ExplicitVerlet.stable_time_step(sys, rest(sys)))
+    return ExplicitVerlet(dt=float(dt))
 
 
 def _save_every(case: Case, dt: float) -> int:

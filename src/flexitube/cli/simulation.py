@@ -20,6 +20,31 @@ from flexitube.errors import ParameterError
 CASE_HELP = "Case file (TOML, SI units; see docs/reference/case-file.md)."
 
 
+def enable_compilation_cache() -> str | None:
+    """Keep JAX's compiled simulation loops on disk between runs (a first run compiles for
+    tens of seconds; later runs of a case of the same structure start at once).
+
+    Directory: ``$FLEXITUBE_CACHE_DIR`` or ``~/.cache/flexitube/jax``; an empty
+    ``FLEXITUBE_CACHE_DIR`` turns the cache off. Returns the directory used (or None).
+    """
+    import os
+
+    directory = os.environ.get("FLEXITUBE_CACHE_DIR")
+    if directory is None:
+        directory = str(Path.home() / ".cache" / "flexitube" / "jax")
+    if not directory:
+        return None
+    import jax
+
+    try:
+        Path(directory).mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    jax.config.update("jax_compilation_cache_dir", directory)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+    return directory
+
+
 def _console(stderr: bool = True):
     from rich.console import Console
 
@@ -55,6 +80,8 @@ def execute(case, out: Path | None, *, quiet: bool = False, engine=None):
     from flexitube.case.runner import as_case, run_case
 
     case = as_case(case)
+    if engine is None:
+        enable_compilation_cache()
     console = _console()
     state = {"progress": None}
 
@@ -167,6 +194,7 @@ def modes(
     from flexitube.case.build import linear_modes
 
     c = Case.from_toml(case)
+    enable_compilation_cache()
     result = linear_modes(c, count=count)
     if as_json:
         typer.echo(_modes_json(result))
@@ -213,6 +241,7 @@ def critical(
     for name, v in (("--low", low), ("--high", high)):
         if v is not None and not math.isfinite(v):
             raise ParameterError(name, "must be a finite number", v)
+    enable_compilation_cache()
     result = critical_value(c, key, low=low, high=high)
     if as_json:
         typer.echo(json.dumps(result.to_dict(), indent=2, allow_nan=True))
