@@ -48,3 +48,186 @@ def expm_so3(phi):
     K = hat(phi)
     eye = jnp.broadcast_to(jnp.eye(3), K.shape)
     return eye + a[..., None, None] * K + b[..., None, None] * (K @ K)
+
+
+# --------------------------------------------------------------------------------------------
+# Unit quaternions q = (w, x, y, z), body -> spatial (the rotation of a vector v is q v q*).
+# All functions are smooth (every derivative finite) at the identity so that JAX autodiff of a
+# discrete Lagrangian through them is exact; see docs/theory/discretisation.md §1.
+# --------------------------------------------------------------------------------------------
+
+
+def _hamilton_tensor():
+    import numpy as np
+
+    C = np.zeros((4, 4, 4))
+    # basis products e_i e_j = sign e_k for (1, i, j, k)
+    table = {(0, 0): (1, 0), (0, 1): (1, 1), (0, 2): (1, 2), (0, 3): (1, 3),
+             (1, 0): (1, 1), (1, 1): (-1, 0), (1, 2): (1, 3), (1, 3): (-1, 2),
+             (2, 0): (1, 2), (2, 1): (-1, 3), (2, 2): (-1, 0), (2, 3): (1, 1),
+             (3, 0): (1, 3), (3, 1): (1, 2), (3, 2): (-1, 1), (3, 3): (-1, 0)}
+    for (i, j), (sg, k) in table.items():
+        C[i, j, k] = sg
+    return C
+
+
+_HAMILTON = _hamilton_tensor()
+
+
+def quat_mul(p, q):
+    """Hamilton product p ⊗ q (rotation q followed by p in the body-to-spatial sense).
+
+    Written as one contraction with the structure constants (few XLA ops → fast compiles).
+    """
+    return jnp.einsum("...i,...j,ijk->...k", p, q, _HAMILTON)
+
+
+def quat_conj(q):
+    """Conjugate (= inverse for a unit quaternion)."""
+    return q * jnp.array([1.0, -1.0, -1.0, -1.0])
+
+
+def quat_exp(phi):
+    """Unit quaternion of the rotation vector ``phi`` (rad): exp(hat(phi)) as a quaternion.
+
+    Exact on the group (|q| = 1 to round-off), smooth at phi = 0.
+    """
+    theta2 = jnp.sum(phi * phi, axis=-1)
+    small = theta2 < 1e-8
+    t2 = jnp.where(small, 1.0, theta2)
+    t = jnp.sqrt(t2)
+    # sin(t/2)/t and cos(t/2), series below 1e-4 rad
+    s = jnp.where(small, 0.5 - theta2 / 48.0 + theta2**2 / 3840.0, jnp.sin(0.5 * t) / t)
+    c = jnp.where(small, 1.0 - theta2 / 8.0 + theta2**2 / 384.0, jnp.cos(0.5 * t))
+    return jnp.concatenate([c[..., None], s[..., None] * phi], axis=-1)
+
+
+def quat_log(q):
+    """Rotation vector (rad) of a unit quaternion, |result| ≤ π (shortest rotation).
+
+    Inverse of :func:`quat_exp`; smooth at the identity. ``q`` and ``−q`` give the same result.
+    """
+    sign = jnp.where(q[..., 0] < 0.0, -1.0, 1.0)
+    w = sign * q[..., 0]
+    v = sign[..., None] * q[..., 1:]
+    n2 = jnp.sum(v * v, axis=-1)
+    small = n2 < 1e-8
+    n = jnp.sqrt(jnp.where(small, 1.0, n2))
+    x2 = n2 / (w * w)
+    # 2 atan2(n, w)/n ; series of 2 atan(x)/(x w) with x = n/w for small n
+    f = jnp.where(
+        small,
+        2.0 / w * (1.0 - x2 / 3.0 + x2 * x2 / 5.0),
+        2.0 * jnp.arctan2(n, w) / n,
+    )
+    return f[..., None] * v
+
+
+def _matrix_tensor():
+    import numpy as np
+
+    T = np.zeros((4, 4, 3, 3))
+    for i in range(4):
+        for j in range(4):
+            e_i = np.eye(4)[i]
+            e_j = np.eye(4)[j]
+            # symmetric bilinear form B(q, q) = R(q): polarise the quadratic formula
+            T[i, j] = 0.5 * (_quat_matrix_np(e_i + e_j) - _quat_matrix_np(e_i)
+                             - _quat_matrix_np(e_j))
+    return T
+
+
+def _quat_matrix_np(q):
+    import numpy as np
+
+    w, x, y, z = q
+    return np.array([
+        [w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z],
+    ])
+
+
+_MATRIX = _matrix_tensor()
+
+
+def quat_to_matrix(q):
+    """Rotation matrix Λ (columns = body axes in the spatial frame) of a unit quaternion.
+
+    Homogeneous quadratic form (exact for unit q; one contraction)."""
+    return jnp.einsum("...i,...j,ijab->...ab", q, q, _MATRIX)
+
+
+def quat_from_matrix(R):
+    """Unit quaternion (w ≥ 0) of a rotation matrix (Shepperd's method, NumPy or JAX input)."""
+    import numpy as np
+
+    R = np.asarray(R, dtype=float)
+    out = np.empty(R.shape[:-2] + (4,))
+    flat_R = R.reshape(-1, 3, 3)
+    flat_o = out.reshape(-1, 4)
+    for k, M in enumerate(flat_R):
+        tr = np.trace(M)
+        cand = np.array([tr, M[0, 0], M[1, 1], M[2, 2]])
+        i = int(np.argmax(cand))
+        if i == 0:
+            w = 0.5 * np.sqrt(1 + tr)
+            q = [w, (M[2, 1] - M[1, 2]) / (4 * w), (M[0, 2] - M[2, 0]) / (4 * w),
+                 (M[1, 0] - M[0, 1]) / (4 * w)]
+        elif i == 1:
+            x = 0.5 * np.sqrt(1 + 2 * M[0, 0] - tr)
+            q = [(M[2, 1] - M[1, 2]) / (4 * x), x, (M[0, 1] + M[1, 0]) / (4 * x),
+                 (M[0, 2] + M[2, 0]) / (4 * x)]
+        elif i == 2:
+            y = 0.5 * np.sqrt(1 + 2 * M[1, 1] - tr)
+            q = [(M[0, 2] - M[2, 0]) / (4 * y), (M[0, 1] + M[1, 0]) / (4 * y), y,
+                 (M[1, 2] + M[2, 1]) / (4 * y)]
+        else:
+            z = 0.5 * np.sqrt(1 + 2 * M[2, 2] - tr)
+            q = [(M[1, 0] - M[0, 1]) / (4 * z), (M[0, 2] + M[2, 0]) / (4 * z),
+                 (M[1, 2] + M[2, 1]) / (4 * z), z]
+        q = np.asarray(q)
+        flat_o[k] = q if q[0] >= 0 else -q
+    return out
+
+
+def quat_rotate(q, v):
+    """Spatial components Λ v of the body vector ``v`` (rotation by the unit quaternion q)."""
+    return jnp.einsum("...i,...j,ijab,...b->...a", q, q, _MATRIX, v)
+
+
+def quat_rotate_inv(q, v):
+    """Body components Λᵀ v of the spatial vector ``v``."""
+    return jnp.einsum("...i,...j,ijab,...a->...b", q, q, _MATRIX, v)
+
+
+def log_so3(R):
+    """Rotation vector of a rotation matrix (via the quaternion; |result| ≤ π)."""
+    return quat_log(_quat_from_matrix_jax(R))
+
+
+def _quat_from_matrix_jax(R):
+    # Branch-free variant valid away from 180° rotations (used for small relative rotations).
+    w = 0.5 * jnp.sqrt(jnp.maximum(1.0 + R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2], 1e-300))
+    return jnp.stack(
+        [w, (R[..., 2, 1] - R[..., 1, 2]) / (4 * w), (R[..., 0, 2] - R[..., 2, 0]) / (4 * w),
+         (R[..., 1, 0] - R[..., 0, 1]) / (4 * w)],
+        axis=-1,
+    )
+
+
+def dexp_so3(phi):
+    """Right-trivialised tangent of exp on SO(3): d/dt exp(φ) = exp(φ) hat(dexp(−φ)... ).
+
+    Returns T(φ) with exp(−hat φ) d exp(hat φ) = hat(T(φ) dφ) (body angular velocity of a
+    curve Λ = exp(hat φ(t))):  T(φ) = I − (1−cos θ)/θ² hat φ + (θ − sin θ)/θ³ hat φ².
+    """
+    theta2 = jnp.sum(phi * phi, axis=-1)
+    small = theta2 < 1e-8
+    t2 = jnp.where(small, 1.0, theta2)
+    t = jnp.sqrt(t2)
+    b = jnp.where(small, 0.5 - theta2 / 24.0, (1.0 - jnp.cos(t)) / t2)
+    c = jnp.where(small, 1.0 / 6.0 - theta2 / 120.0, (t - jnp.sin(t)) / (t2 * t))
+    K = hat(phi)
+    eye = jnp.broadcast_to(jnp.eye(3), K.shape)
+    return eye - b[..., None, None] * K + c[..., None, None] * (K @ K)

@@ -1,0 +1,139 @@
+"""Explicit symplectic integrator (position Verlet on SO(3)) for tubes without internal flow.
+
+Drift–kick–drift splitting of H = T(p) + U(q) (PyElastica's position Verlet, made exactly
+symplectic for the rotations): the drift moves nodes by Δt/2·p/m and rotates each frame by the
+exact free-rigid-body flow of its body angular momentum, split into three exact rotations
+about the body axes (symmetric composition 1-2-3-2-1, second order); the kick adds Δt times
+the forces −∇U and the non-conservative loads at the half step. Masses are lumped
+(m_t Δs per node, Δs/2 at the ends). Declared order 2. The stable step is 2/ω_max
+(:meth:`ExplicitVerlet.stable_time_step`).
+
+Flow is not supported: with fluid the kinetic energy depends on the configuration and on the
+rod velocities non-locally, so no explicit symplectic splitting exists (use
+:class:`~flexitube.dynamics.implicit.ImplicitMidpoint`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from functools import partial
+
+import jax
+
+from flexitube._jax import jnp
+from flexitube.dynamics import discrete as dd
+from flexitube.dynamics.discrete import Config, Tangent
+from flexitube.dynamics.layout import make_layout
+from flexitube.dynamics.state import State
+from flexitube.dynamics.system import TubeSystem
+from flexitube.errors import ParameterError
+from flexitube.model.rotations import quat_exp, quat_mul
+
+
+def _masses(sys: TubeSystem):
+    return sys.tube.mass_per_length * dd.node_lengths(sys), sys.tube.rotary_inertia * sys.ds
+
+
+def _axis_rotation(q, pi, J, h, axis):
+    """Exact flow for time h of the kinetic term π_a²/(2J_a): rotate about body axis a."""
+    ang = h * pi[:, axis] / J[axis]
+    e = jnp.zeros(3).at[axis].set(1.0)
+    dq = quat_exp(ang[:, None] * e)
+    q = quat_mul(q, dq)
+    # body momentum seen from the rotated frame: π ← R_a(ang)ᵀ π
+    c, s = jnp.cos(ang), jnp.sin(ang)
+    i, j = (axis + 1) % 3, (axis + 2) % 3
+    pi_i = c * pi[:, i] + s * pi[:, j]
+    pi_j = -s * pi[:, i] + c * pi[:, j]
+    pi = pi.at[:, i].set(pi_i).at[:, j].set(pi_j)
+    return q, pi
+
+
+@partial(jax.tree_util.register_dataclass, data_fields=["dt"], meta_fields=[])
+@dataclasses.dataclass(frozen=True)
+class ExplicitVerlet:
+    """Position Verlet on SO(3) with time step ``dt`` (s). Declared order 2."""
+
+    dt: float
+    order = 2
+
+    def __post_init__(self):
+        if isinstance(self.dt, int | float) and not self.dt > 0:
+            raise ParameterError("dt", "must be > 0 s", self.dt)
+
+    @staticmethod
+    def check(sys: TubeSystem):
+        if sys.has_fluid:
+            raise ParameterError("integrator", "ExplicitVerlet needs a tube without fluid "
+                                 "(use ImplicitMidpoint for flow)", "ExplicitVerlet")
+        if not sys.lumped_mass:
+            raise ParameterError("lumped_mass", "ExplicitVerlet needs tube_system(..., "
+                                 "lumped_mass=True)", False)
+        if not bool(jnp.all(sys.tube.rotary_inertia > 0)):
+            raise ParameterError("rotary_inertia", "must be > 0 for ExplicitVerlet",
+                                 sys.tube.rotary_inertia)
+
+    def _drift(self, sys, cfg, p, h):
+        m, J = _masses(sys)
+        lay = make_layout(sys)
+        free_r = jnp.asarray(~lay.fixed[: sys.n_nodes, 0:3])
+        r = cfg.r + h * jnp.where(free_r, p.r / m[:, None], 0.0)
+        q, pi = cfg.q, p.w
+        for axis, frac in ((0, 0.5), (1, 0.5), (2, 1.0), (1, 0.5), (0, 0.5)):
+            q, pi = _axis_rotation(q, pi, J, frac * h, axis)
+        return Config(r, q, cfg.chi, cfg.vref), Tangent(p.r, pi, p.chi)
+
+    def step(self, sys: TubeSystem, state: State):
+        """One step t → t + dt (drift h/2, kick h, drift h/2). Returns (state, info)."""
+        h = self.dt
+        cfg, p = self._drift(sys, state.config, state.momentum, 0.5 * h)
+        tm = state.t + 0.5 * h
+        f = dd.grad_config(lambda c: -dd.potential_energy(sys, c), cfg)
+        info = {"mu": state.mu, "iterations": jnp.ones((), int), "converged": jnp.array(True),
+                "error": jnp.zeros(()), "inlet_reaction": jnp.zeros(())}
+        if sys.nonconservative:
+            m, J = _masses(sys)
+            vel = Tangent(p.r / m[:, None], p.w / J, p.chi)
+            rates = dd.strain_rates(sys, cfg, vel)
+            parts = dd.nonconservative_parts(sys, cfg, vel, tm, rates)
+            for fp in parts.values():
+                f = f + fp
+            info["work"] = {k: h * dd.power(fp, vel) for k, fp in parts.items()}
+        lay = make_layout(sys)
+        free_r = jnp.asarray(~lay.fixed[: sys.n_nodes, 0:3])
+        p = Tangent(jnp.where(free_r, p.r + h * f.r, 0.0), p.w + h * f.w, p.chi)
+        cfg1, p1 = self._drift(sys, cfg, p, 0.5 * h)
+        inc = Tangent(cfg1.r - state.config.r, jnp.zeros_like(p.w), jnp.zeros_like(p.chi))
+        return State(state.t + h, cfg1, p1, state.mu, inc), info
+
+    @staticmethod
+    def stable_time_step(sys: TubeSystem, state: State, iterations: int = 60) -> float:
+        """Largest stable step 2/ω_max (s), ω_max² the largest eigenvalue of M⁻¹K at
+        ``state`` (power iteration on Hessian–vector products of the discrete potential)."""
+        m, J = _masses(sys)
+        cfg = state.config
+        lay = make_layout(sys)
+        free_r = jnp.asarray(~lay.fixed[: sys.n_nodes, 0:3])
+
+        def grad_u(e):
+            return dd.grad_config(lambda c: dd.potential_energy(sys, c), dd.retract(cfg, e))
+
+        @jax.jit
+        def power_it(v0):
+            def body(v, _):
+                v = Tangent(jnp.where(free_r, v.r, 0.0), v.w, v.chi)
+                Kv = jax.jvp(grad_u, (dd.zeros_like_tangent(cfg),), (v,))[1]
+                w = Tangent(jnp.where(free_r, Kv.r / m[:, None], 0.0), Kv.w / J, 0 * Kv.chi)
+                nrm = jnp.sqrt(jnp.sum(w.r**2 * m[:, None]) + jnp.sum(w.w**2 * J))
+                return w.scale(1.0 / nrm), nrm
+
+            v, norms = jax.lax.scan(body, v0, None, length=iterations)
+            return norms[-1]
+
+        key = jax.random.PRNGKey(0)
+        k1, k2 = jax.random.split(key)
+        v0 = Tangent(jax.random.normal(k1, cfg.r.shape), jax.random.normal(k2, (sys.n_elements,
+                                                                                3)),
+                     jnp.zeros_like(cfg.chi))
+        w2 = float(power_it(v0))
+        return 2.0 / w2**0.5

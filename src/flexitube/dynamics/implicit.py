@@ -1,0 +1,155 @@
+"""Implicit variational integrator on SO(3): midpoint discrete Lagrangian + RATTLE/SHAKE.
+
+Discrete Lagrangian (docs/theory/discretisation.md §5)
+
+    L_d(q_k, q_{k+1}) = Δt · L(q_{k+½}, v_{k+½}),  r_{k+½} = (r_k + r_{k+1})/2,
+    Λ_{k+½} = Λ_k exp(½ξ),  ξ = log(Λ_kᵀΛ_{k+1}),  ω = ξ/Δt,  ṙ = (r_{k+1} − r_k)/Δt,
+
+with the frames updated exactly on the group (Λ_{k+1} = Λ_k exp(ξ), unit quaternions).
+Discrete Lagrange–d'Alembert with holonomic constraints g(q) = 0 at the time nodes:
+
+    p_k + D₁L_d(q_k, q_{k+1}) + F⁻_k + Δt G(q_k)ᵀ μ_k = 0,   g(q_{k+1}) = 0,
+    p_{k+1} = D₂L_d(q_k, q_{k+1}) + F⁺_k,
+
+where F^∓ pull the midpoint non-conservative virtual work (damping, drag, loads, the open
+outlet) back to the end points. Second order, symmetric, symplectic and momentum-preserving
+for conservative systems; the constraint (fluid volume per element) holds to the Newton
+tolerance. Newton uses the banded Jacobian (O(N) per step).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from functools import partial
+
+import jax
+
+from flexitube._jax import jnp
+from flexitube.dynamics import discrete as dd
+from flexitube.dynamics.discrete import Config, Tangent
+from flexitube.dynamics.layout import from_cells, inlet_slot, make_layout, to_cells
+from flexitube.dynamics.newton import newton
+from flexitube.dynamics.state import State
+from flexitube.dynamics.system import TubeSystem
+from flexitube.errors import ParameterError
+from flexitube.model.rotations import quat_conj, quat_exp, quat_mul
+
+
+def midpoint(cfg0: Config, cfg1: Config, dt):
+    """Midpoint configuration and velocities of a step (group midpoint for the frames)."""
+    qm, xi = dd.quat_midpoint(cfg0.q, cfg1.q)
+    cm = Config(0.5 * (cfg0.r + cfg1.r), qm, 0.5 * (cfg0.chi + cfg1.chi), cfg0.vref)
+    vel = Tangent((cfg1.r - cfg0.r) / dt, xi / dt, (cfg1.chi - cfg0.chi) / dt)
+    return cm, vel
+
+
+def discrete_lagrangian(sys: TubeSystem, cfg0: Config, cfg1: Config, dt):
+    """L_d(q_k, q_{k+1}) = Δt L(midpoint), J s."""
+    cm, vel = midpoint(cfg0, cfg1, dt)
+    return dt * dd.lagrangian(sys, cm, vel)
+
+
+def step_work(sys, cfg0, cfg1, t0, dt):
+    """Work (J) done over a step by each kind of non-conservative force (midpoint rule)."""
+    cm, vel = midpoint(cfg0, cfg1, dt)
+    rates = dd.strain_rates_between(sys, cfg0, cfg1, dt)
+    parts = dd.nonconservative_parts(sys, cm, vel, t0 + 0.5 * dt, rates)
+    return {k: dt * dd.power(f, vel) for k, f in parts.items()}
+
+
+def _midpoint_forces(sys, cfg0, cfg1, t0, dt):
+    """(F⁻, F⁺): the midpoint virtual work Δt f·δq_{k+½} pulled back to q_k and q_{k+1}."""
+    cm, vel = midpoint(cfg0, cfg1, dt)
+    rates = dd.strain_rates_between(sys, cfg0, cfg1, dt)
+    f = dd.nonconservative_force(sys, cm, vel, t0 + 0.5 * dt, rates)
+    z = dd.zeros_like_tangent(cfg0)
+
+    def disp(e0, e1):
+        c, _ = midpoint(dd.retract(cfg0, e0), dd.retract(cfg1, e1), dt)
+        rot = 2.0 * quat_mul(quat_conj(cm.q), c.q)[:, 1:]
+        return Tangent(c.r - cm.r, rot, c.chi - cm.chi)
+
+    _, vjp = jax.vjp(disp, z, z)
+    Fm, Fp = vjp(f)
+    return Fm.scale(dt), Fp.scale(dt)
+
+
+@partial(jax.tree_util.register_dataclass, data_fields=["dt"],
+         meta_fields=["tol", "max_iter"])
+@dataclasses.dataclass(frozen=True)
+class ImplicitMidpoint:
+    """Variational midpoint integrator on SO(3) with SHAKE/RATTLE constraints.
+
+    ``dt`` time step (s); ``tol`` Newton tolerance on the scaled update (positions relative to
+    Δs, rotations in rad, fluid labels relative to A0·Δs); ``max_iter`` Newton iterations.
+    Declared order: 2.
+    """
+
+    dt: float
+    tol: float = 1e-12
+    max_iter: int = 25
+    order = 2
+
+    def __post_init__(self):
+        if isinstance(self.dt, int | float) and not self.dt > 0:
+            raise ParameterError("dt", "must be > 0 s", self.dt)
+
+    def step(self, sys: TubeSystem, state: State):
+        """One step t → t + dt. Returns (new state, info dict with 'mu' at t, 'iterations',
+        'converged', 'error', 'inlet_reaction' (generalised force on the inlet label, Pa))."""
+        dt = self.dt
+        lay = make_layout(sys)
+        cfg0, p0, t0 = state.config, state.momentum, state.t
+        fixed = jnp.asarray(lay.fixed)
+        presc = jnp.zeros((lay.n_cells, lay.cell))
+        if sys.has_fluid and sys.open_flow:
+            dchi0 = sys.inflow_factor * sys.inflow.volume_increment(
+                t0, dt, sys.tube.area_law.A0)
+            presc = presc.at[inlet_slot(sys)].set(dchi0)
+        z = dd.zeros_like_tangent(cfg0)
+        if sys.has_fluid:
+            _, Gvjp = jax.vjp(lambda e: dd.constraint(sys, dd.retract(cfg0, e)), z)
+        else:
+            Gvjp = None
+
+        def cfg_of(X):
+            # fixed slots take their prescribed values: rows then never depend on them
+            dr, xi, dchi, mu = from_cells(lay, sys, jnp.where(fixed, presc, X))
+            cfg1 = Config(cfg0.r + dr, quat_mul(cfg0.q, quat_exp(xi)), cfg0.chi + dchi,
+                          cfg0.vref)
+            return cfg1, mu
+
+        def F_full(X):
+            """Residual rows and, as by-products, p_{k+1} and the raw inlet row."""
+            cfg1, mu = cfg_of(X)
+            D1, D2 = jax.grad(
+                lambda e0, e1: discrete_lagrangian(sys, dd.retract(cfg0, e0),
+                                                   dd.retract(cfg1, e1), dt),
+                argnums=(0, 1))(z, z)
+            A, p1 = p0 + D1, D2
+            if sys.nonconservative:
+                Fm, Fp = _midpoint_forces(sys, cfg0, cfg1, t0, dt)
+                A, p1 = A + Fm, p1 + Fp
+            if sys.has_fluid:
+                A = A + Gvjp(mu)[0].scale(dt)
+                B = dd.constraint(sys, cfg1)
+            else:
+                B = jnp.zeros(sys.n_elements)
+            R = to_cells(lay, sys, A.r, A.w, A.chi, B)
+            return jnp.where(fixed, X - presc, R), (p1, A.chi[0])
+
+        inc = state.increment
+        X0 = to_cells(lay, sys, inc.r, inc.w, inc.chi, state.mu)
+        X0 = jnp.where(fixed, presc, X0)
+        X, it, err, ok, (p1, a0) = newton(F_full, X0, lay, sys.cyclic, tol=self.tol,
+                                          max_iter=self.max_iter)
+        cfg1, mu = cfg_of(X)
+        dr, xi, dchi, _ = from_cells(lay, sys, X)
+        new = State(t0 + dt, cfg1, p1, mu, Tangent(dr, xi, dchi))
+        # generalised reaction force on the prescribed inlet label (its DEL residual / Δt)
+        reaction = -a0 / dt if (sys.has_fluid and sys.open_flow) else jnp.zeros(())
+        info = {"mu": mu, "iterations": it, "converged": ok, "error": err,
+                "inlet_reaction": reaction}
+        if sys.nonconservative:
+            info["work"] = step_work(sys, cfg0, cfg1, t0, dt)
+        return new, info

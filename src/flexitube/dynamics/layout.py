@@ -1,0 +1,107 @@
+"""Cell layout of the Newton unknowns: one cell per node holding (Δr_i, ξ_i, Δχ_{i+1}, μ_i).
+
+Cell i carries the node-i position increment (3), the rotation increment of element i (3),
+and, with fluid, the label increment Δχ_{i+1} of the *downstream* node of element i and the
+pressure multiplier μ_i of element i (the inlet label χ₀ goes to the last cell). Pairing μ_e
+with χ_{e+1} puts the non-zero ∂g_e/∂χ_{e+1} = −1 inside the diagonal block, so every leading
+block of the saddle-point Jacobian is non-singular and block elimination needs no pivoting
+across blocks (with χ_e instead, a prescribed inlet label leaves the first block singular).
+Slots without a variable (element N of an open tube, supports, the prescribed inlet label,
+padding) are *fixed*: their residual row is ``X − X_prescribed``. ``b`` consecutive cells form
+a super-block so that the Jacobian is block-tridiagonal (``b`` = 2 when the flow area depends
+on curvature, else 1).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from flexitube._jax import jnp
+from flexitube.dynamics.system import TubeSystem
+
+
+@dataclasses.dataclass(frozen=True)
+class Layout:
+    n_cells: int  # padded
+    cell: int  # 6 (no fluid) or 8
+    b: int  # cells per super-block
+    fixed: np.ndarray  # (n_cells, cell) bool
+    scale: object  # (cell,) variable scales for the convergence test (inf: ignored)
+
+    @property
+    def n_blocks(self):
+        return self.n_cells // self.b
+
+    @property
+    def block(self):
+        return self.b * self.cell
+
+
+def make_layout(sys: TubeSystem, *, fix_inlet_label: bool = True, gauge: bool = False) -> Layout:
+    """Layout of ``sys``; ``gauge=True`` (statics) also fixes, for cyclic tubes, node 0, the
+    frame of element 0 and the label χ₀, which removes the rigid motions and the uniform
+    relabelling (null directions of the static problem)."""
+    cs = 8 if sys.has_fluid else 6
+    b = 2 if sys.area_uses_curvature else 1
+    nn, N = sys.n_nodes, sys.n_elements
+    ncp = -(-nn // b) * b
+    fixed = np.zeros((ncp, cs), bool)
+    fixed[nn:] = True
+    fixed[N:, 3:6] = True
+    if cs == 8:
+        fixed[N:, 7] = True
+    # label χ_j lives in cell (j − 1) mod n_nodes
+    if sys.cyclic and gauge:
+        fixed[0, 0:6] = True
+        if sys.has_fluid:
+            fixed[nn - 1, 6] = True
+    if not sys.cyclic:
+        fixed[0, 0:3] = sys.left.position
+        fixed[nn - 1, 0:3] = sys.right.position
+        if sys.has_fluid:
+            if sys.open_flow:
+                fixed[nn - 1, 6] = fix_inlet_label
+            else:  # closed ends: no through-flow
+                fixed[nn - 1, 6] = True
+                fixed[nn - 2, 6] = True
+    ds = sys.ds
+    A0 = sys.tube.area_law.A0 if sys.has_fluid else 1.0
+    one = jnp.ones(())
+    scale = jnp.stack([ds * one, ds * one, ds * one, one, one, one, A0 * ds * one,
+                       jnp.inf * one][:cs])
+    return Layout(ncp, cs, b, fixed, scale)
+
+
+def to_cells(lay: Layout, sys: TubeSystem, r, w, chi=None, mu=None):
+    """Pack node/element arrays into the (n_cells, cell) array (missing slots are 0)."""
+    nn, N = sys.n_nodes, sys.n_elements
+    X = jnp.zeros((lay.n_cells, lay.cell))
+    X = X.at[:nn, 0:3].set(r).at[:N, 3:6].set(w)
+    if lay.cell == 8:
+        X = X.at[:nn, 6].set(jnp.roll(chi, -1)).at[:N, 7].set(mu)
+    return X
+
+
+def from_cells(lay: Layout, sys: TubeSystem, X):
+    """Inverse of :func:`to_cells`: (r, w, chi, mu) (chi, mu are zeros without fluid)."""
+    nn, N = sys.n_nodes, sys.n_elements
+    r = X[:nn, 0:3]
+    w = X[:N, 3:6]
+    if lay.cell == 8:
+        return r, w, jnp.roll(X[:nn, 6], 1), X[:N, 7]
+    return r, w, jnp.zeros(nn), jnp.zeros(N)
+
+
+def blocks(lay: Layout, X):
+    return X.reshape(lay.n_blocks, lay.block)
+
+
+def unblocks(lay: Layout, Xb):
+    return Xb.reshape(lay.n_cells, lay.cell)
+
+
+def inlet_slot(sys: TubeSystem):
+    """(cell, slot) of the inlet label χ₀."""
+    return sys.n_nodes - 1, 6
