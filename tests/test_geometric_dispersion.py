@@ -89,7 +89,7 @@ def test_classical_limit_of_dispersion(u, beta):
     k = np.array([0.3, 1.0, 3.0, 8.0])
     d = D.dispersion(tube, dimensionless_base(beta, u), k)
     ref = D.classical_dispersion(k, u, beta)
-    for row, r in zip(d.omega, ref):
+    for row, r in zip(d.omega, ref, strict=False):
         for w in r:  # the corrections are O(k²/σ_s) = O(1e-7)
             assert np.min(np.abs(row - w)) < 1e-6 * max(abs(w), 1.0)
     # band edge κ² = (1 − β)u², maximal growth (1 − β)u²/2 at κ² = (1 − β)u²/2
@@ -127,7 +127,7 @@ def test_transverse_relation_with_stretch_pressure_and_area_law():
     base = BaseState(flow_speed=0.8, pressure=0.2, tension=1.5)
     k = np.array([0.3, 1.0, 2.5])
     d = D.dispersion(tube, base, k)
-    for kk, row in zip(k, d.omega):
+    for kk, row in zip(k, d.omega, strict=False):
         assert len(row) == 4
         for w in row:
             res, n1 = _generalised_t1(tube, base, kk, w)
@@ -142,7 +142,7 @@ def test_longitudinal_relation_with_area_law():
     k = np.array([0.3, 1.0, 2.5])
     d = D.dispersion(tube, BaseState(flow_speed=u0, pressure=p0), k, block="longitudinal")
     m, M = 1 - beta, beta
-    for kk, row in zip(k, d.omega):
+    for kk, row in zip(k, d.omega, strict=False):
         assert len(row) == 2
         for w in row:
             res = m * w**2 + M * aG**2 * (w - u0 * kk) ** 2 - (ax - 2 * aG * p0) * kk**2

@@ -184,3 +184,20 @@ def test_mode_shapes_satisfy_clamped_end():
     assert sp.fields == ("r2", "theta3")
     shapes = sp.modes[:, :, :4]
     assert np.max(np.abs(shapes[:, 0, :])) < 1e-10 * np.max(np.abs(shapes))
+
+
+@pytest.mark.parametrize("a_stretch", [-1.0, -0.5])
+def test_axial_divergence_from_fluid_pumping(a_stretch):
+    """A stretch-dependent area pumps fluid; its momentum flux cancels the axial stiffness at
+    M a_Γ² u₀² = EA, i.e. u_d = σ_a^{1/2}/|a_Γ| in Païdoussis units (docs §4.3) -- below the
+    infinite tube's short-wave threshold u² = σ_a(β/(1 − β) + 1/a_Γ²) (model.md §4.6)."""
+    beta, sigma_a = 0.483, 2.16e4
+    spec = dimensionless_spectrum_function(beta, "clamped-free", resolution=24,
+                                           blocks=["longitudinal"], shear=3.6e3,
+                                           axial=sigma_a, rotary_inertia=2.4e-5,
+                                           a_stretch=a_stretch)
+    u_d = math.sqrt(sigma_a) / abs(a_stretch)
+    sm = stability_map(spec, 1.2 * u_d, du=u_d / 20)
+    assert sm.u_cr == pytest.approx(u_d, rel=1e-8)
+    assert sm.kind == "divergence"
+    assert u_d**2 < sigma_a * (beta / (1 - beta) + 1 / a_stretch**2)

@@ -110,8 +110,8 @@ def dispersion(
     out["omega"] = [[[float(w.real), float(w.imag)] for w in row] for row in omega]
     out["group_speed"] = np.asarray(group).real.tolist()
     if plot:
-        from flexitube.stability.geometric_plots import dispersion_plot
         from flexitube.stability.dispersion import Dispersion
+        from flexitube.stability.geometric_plots import dispersion_plot
 
         d = disp or Dispersion("transverse", k, classical, np.asarray(group).real)
         dispersion_plot(d, classical if model == "geometric" and block == "transverse"

@@ -18,13 +18,13 @@ from scipy.optimize import brentq, minimize_scalar
 
 from flexitube.errors import ParameterError
 from flexitube.model.tube import Tube
-from flexitube.stability.pencil import polyeig as _polyeig
 from flexitube.stability.linearisation import (
     FIELDS,
     BaseState,
     LinearOperator,
     linear_operator,
 )
+from flexitube.stability.pencil import polyeig as _polyeig
 
 BLOCK_NAMES = {
     (1, 5): "transverse",  # bending in the (E1, E2) plane: r₂ with rotation ϑ₃

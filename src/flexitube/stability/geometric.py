@@ -98,7 +98,8 @@ def _assemble(op: LinearOperator, fields, length: float, n: int, left: str, righ
             if c in local:
                 r = np.zeros(nf * m)
                 for b, j in enumerate(fields):
-                    r[b * m : (b + 1) * m] = op.bc_value[c, j] * eye[node] + op.bc_slope[c, j] * D1[node]
+                    r[b * m : (b + 1) * m] = (op.bc_value[c, j] * eye[node]
+                                              + op.bc_slope[c, j] * D1[node])
                 replace(local[c] * m + node, r)
     if PSI in local and MU in local:
         # inflow flux prescribed: Ψ(0) = 0 replaces the constraint row at the inlet;

@@ -30,6 +30,7 @@ The linearised Euler–Lagrange equations of ℒ₂ for a perturbation φ(s) e^{
 from __future__ import annotations
 
 import dataclasses
+
 import jax
 import numpy as np
 

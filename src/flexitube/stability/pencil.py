@@ -5,9 +5,9 @@ volume constraint, the moment balance of a field without rotary inertia -- whose
 rows vanish. They are eliminated exactly first (φ_c = E φ_rest on pivot columns chosen by
 QR with column pivoting), which removes the infinite eigenvalues they would carry and keeps
 QZ well behaved. Unknowns that enter through P0 only (a pressure multiplier) are then
-eliminated by an orthogonal row compression. If the reduced P2 is regular the problem becomes a standard eigenproblem of
-the companion matrix [[0, I], [−P2⁻¹P0, −P2⁻¹P1]], otherwise the companion pencil is solved
-by QZ and infinite eigenvalues are dropped.
+eliminated by an orthogonal row compression. If the reduced P2 is regular the problem
+becomes a standard eigenproblem of the companion matrix [[0, I], [−P2⁻¹P0, −P2⁻¹P1]];
+otherwise the companion pencil is solved by QZ and infinite eigenvalues are dropped.
 """
 
 from __future__ import annotations
