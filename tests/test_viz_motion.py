@@ -74,3 +74,9 @@ def test_monitored_node_is_the_one_moving_most():
     pos[:, 2, 1] = np.arange(5) * 1e-3
     pos[:, 3, 1] = np.arange(5) * 2e-3
     assert monitored_node(pos) == 3
+
+
+def test_too_slow_to_classify():
+    s = analyse_motion(T, 1e-3 * np.cos(2 * np.pi * 0.15 * T))  # 1.5 periods in the run
+    assert s.kind == "oscillating" and "run longer" in s.message
+    assert s.frequency == pytest.approx(0.15, rel=0.1)

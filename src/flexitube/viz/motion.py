@@ -20,7 +20,9 @@ Method (documented in docs/user/results.md):
      |σ w| ≤ 0.2 and a > 2 a₀ (grew from the initial amplitude a₀) → ``fluttering`` (limit
      cycle); |σ w| ≤ 0.2 otherwise → ``oscillating`` (neutral); σ w < −0.2 → ``stable``;
    * not oscillatory: a final static deflection larger than 3× the initial one and above the
-     noise floor → ``diverged`` (static divergence, e.g. buckling); otherwise ``stable``.
+     noise floor → ``diverged`` (static divergence, e.g. buckling); a signal that still
+     crosses its mean but fewer than four times in the last half → ``oscillating`` ("run
+     longer"); otherwise ``stable``.
    "Initial" means the first 5 % of the run (at least two periods, at most a quarter). The
    displacement should be measured from the reference (unperturbed) configuration, so that
    the initial perturbation counts as the initial deflection.
@@ -185,6 +187,14 @@ def analyse_motion(time, displacement, *, length: float = 1.0, node: int | None 
         return MotionSummary("diverged", None, amp, None, deflection, node,
                              f"diverged (static divergence): deflection {_fmt(deflection)} m, "
                              f"{state}")
+    # a slow oscillation: it crosses its mean, but too few times to measure growth or decay
+    all_cross = _crossings(t, y - y.mean())
+    if len(all_cross) >= 2 and np.ptp(y[half]) > max(0.5 * np.ptp(y), 1e3 * noise):
+        slow = (len(all_cross) - 1) / (2 * (all_cross[-1] - all_cross[0]))
+        return MotionSummary("oscillating", float(slow), 0.5 * float(np.ptp(y[half])), None,
+                             deflection, node,
+                             f"oscillating slowly (about {_fmt(slow)} Hz): too few periods "
+                             "to classify, run longer")
     what = "at rest" if np.max(mag[last]) < max(1e-3 * mag.max(), 1e3 * noise) else "settled"
     return MotionSummary("stable", None, amp, None, deflection, node,
                          f"stable: {what}, deflection {_fmt(deflection)} m")

@@ -1,0 +1,56 @@
+"""``flexitube run`` end to end with the real simulator (small grid): the case file's
+placement, the results file in the laboratory frame, and the run summary's frequency against
+the first bending frequency of a cantilever, f₁ = λ₁² √(EI/m) / (2π L²) (validation.md §1)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("flexitube.dynamics")
+
+from flexitube.cli import run  # noqa: E402
+from flexitube.io import load  # noqa: E402
+
+CASE = """\
+title = "empty hose ringing"
+[tube]
+length = 0.5
+[fluid]
+density = 0.0
+[initial]
+direction = [0.0, 0.0, -1.0]   # hanging down (no gravity: only the placement matters)
+normal = [1.0, 0.0, 0.0]
+perturbation = 0.002
+[discretisation]
+elements = 10
+[integrator]
+time_step = 0.01
+[run]
+duration = 6.0
+[output]
+every = 0.02
+chunk = 50
+"""
+
+
+def test_run_rings_at_the_first_bending_frequency(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("FLEXITUBE_CACHE_DIR", "")
+    case = tmp_path / "ring.toml"
+    case.write_text(CASE)
+    assert run(["run", str(case), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    ds = load(tmp_path / "out")
+    assert ds.attrs["status"] == "completed" and ds.sizes["time"] == 301
+    ref = ds["reference_position"].values
+    np.testing.assert_allclose(ref[:, 2], -ds["s_node"].values, atol=1e-12)  # along −z
+    tip = ds["position"].values[:, -1]
+    assert tip[0, 0] == pytest.approx(0.002, rel=1e-9)  # the perturbation along +x (normal)
+    ro, ri, E = 0.011, 0.008, 5e6
+    EI = E * math.pi * (ro**4 - ri**4) / 4
+    m = 1200 * math.pi * (ro**2 - ri**2)
+    f1 = 1.87510407**2 * math.sqrt(EI / m) / (2 * math.pi * 0.5**2)
+    assert ds.attrs["summary_kind"] == "oscillating"
+    assert ds.attrs["summary_frequency_hz"] == pytest.approx(f1, rel=0.02)
+    assert capsys.readouterr().out.startswith("oscillating at")
