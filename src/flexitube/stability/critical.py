@@ -165,6 +165,7 @@ def stability_map(
     rtol: float = RTOL,
     xtol: float = 1e-12,
     refine_extrema: bool = True,
+    first_only: bool = False,
 ) -> StabilityMap:
     """First loss of stability and every later window on [u_min, u_max] (module doc algorithm).
 
@@ -172,7 +173,8 @@ def stability_map(
     dimensionless).  ``du`` is the scan step (smaller than the width over which the Im ω of a
     single mode changes shape; windows narrower than ``du`` are found by the extremum
     refinement), ``xtol`` the absolute accuracy of each crossing in u.  Returns a
-    :class:`StabilityMap`.
+    :class:`StabilityMap`.  ``first_only`` stops the scan at the first unstable sample (u_cr,
+    ω_cr and kind only; the windows are then not searched).
     """
     if not (math.isfinite(u_max) and u_max > u_min):
         raise ParameterError("u_max", f"must be > {u_min}", u_max)
@@ -194,7 +196,16 @@ def stability_map(
 
     m = max(2, int(math.ceil((u_max - u_min) / du)) + 1)
     us = list(np.linspace(u_min, u_max, m))
-    gs = [g(u) for u in us]
+    if first_only:
+        gs = []
+        for u in us:
+            gs.append(g(u))
+            if gs[-1] < 0:
+                break
+        us = us[: len(gs)]
+        m = len(us)
+    else:
+        gs = [g(u) for u in us]
 
     if refine_extrema:
         extra = []
@@ -265,6 +276,9 @@ def stability_map(
         omega_cr = 0.0 if kind == "divergence" else first.omega.real
         after = [c for c in crossings if c.u > first.u]
     windows: list[list[float | None]] = []
+    if first_only:
+        return StabilityMap(u_cr, float(omega_cr), kind, windows, crossings[:1],
+                            float(u_min), float(us[-1]))
     for c in after:
         if not c.loses:
             windows.append([c.u, None])
