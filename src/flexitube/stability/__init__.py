@@ -10,19 +10,31 @@ Classical Gregory–Païdoussis model (dimensionless Païdoussis groups, validat
   ``spectrum(u)`` callable (model independent);
 * :mod:`.neutral` -- the neutral curve u_cr(β) by continuation, folds, lower envelope;
 * :mod:`.galerkin` -- second discretisation (beam eigenfunctions) for validation;
+* :mod:`.exact` -- closed-form references (beam roots, Beck's column, self-weight buckling);
 * :mod:`.plots` -- Argand diagram, ω(u), u_cr(β), mode shapes (matplotlib, imported lazily).
 
 The geometric model lives in :mod:`.geometric` and :mod:`.dispersion`.
 """
 
-from flexitube.stability.classical import BOUNDARY_CONDITIONS, ClassicalModel, ClassicalPipe
+from flexitube.stability.classical import (
+    BOUNDARY_CONDITIONS,
+    ClassicalModel,
+    ClassicalPipe,
+    stability,
+)
 from flexitube.stability.critical import Crossing, StabilityMap, stability_map
+from flexitube.stability.neutral import NeutralCurve, neutral_curve
+from flexitube.stability.si import SIPipe
 
 __all__ = [
     "BOUNDARY_CONDITIONS",
     "ClassicalModel",
     "ClassicalPipe",
     "Crossing",
+    "NeutralCurve",
+    "SIPipe",
     "StabilityMap",
+    "neutral_curve",
+    "stability",
     "stability_map",
 ]

@@ -122,9 +122,17 @@ def neutral_plot(curve, *, path=None, dpi: int = 120) -> Figure:
     beta = np.asarray(curve.beta)
     ucr = np.asarray(curve.u_cr, dtype=float)
     pos = beta > 0
-    ax.plot(beta[pos], ucr[pos], color="k", lw=2.0, label="first loss u_cr (envelope)")
+    env_b, env_u = beta[pos], ucr[pos].copy()
+    # the envelope jumps at the upper fold of each S-segment: do not draw a vertical chord
+    if env_u.size > 2:
+        jump = np.abs(np.diff(env_u))
+        big = np.nonzero(jump > 5 * np.median(jump) + 0.2)[0]
+        env_b = np.insert(env_b, big + 1, np.nan)
+        env_u = np.insert(env_u, big + 1, np.nan)
+    ax.plot(env_b, env_u, color="k", lw=2.0, label="first loss u_cr (envelope)")
     if np.any(~pos) and np.isfinite(ucr[~pos][0]):
-        ax.plot(beta[~pos], ucr[~pos], "s", color="k", ms=5, label="β = 0 (Beck)")
+        ax.plot(beta[~pos], ucr[~pos], "s", color="k", ms=6, clip_on=False,
+                label="β = 0 (Beck's column)")
     first = True
     for b, wins in zip(beta, curve.windows, strict=True):
         for w in wins:
@@ -135,7 +143,8 @@ def neutral_plot(curve, *, path=None, dpi: int = 120) -> Figure:
     ax.set_xlabel("β")
     ax.set_ylabel("u")
     ax.set_ylim(0, curve.u_max)
-    ax.set_xlim(beta.min(), beta.max())
+    span = beta.max() - beta.min()
+    ax.set_xlim(beta.min() - 0.01 * span, beta.max() + 0.01 * span)
     ax.set_title(f"neutral curve, {curve.pipe.bc}")
     handles, labels = ax.get_legend_handles_labels()
     uniq = dict(zip(labels, handles, strict=True))
