@@ -462,7 +462,11 @@ def orbit_from_turning_point(
             sysm, (0.0, 4.0 * length_guess), z0, method="DOP853", events=ev, rtol=rtol, atol=atol
         )
     except _Singular as exc:
-        raise NoWaveError("amplitude", f"no smooth wave of this amplitude: {exc}") from None
+        raise NoWaveError(
+            "amplitude",
+            f"no smooth wave of this amplitude at this speed: {exc} (a local characteristic "
+            "speed or a loss of convexity is reached); lower the amplitude or the speed",
+        ) from None
     t_ev, z_ev = sol.t_events[0], sol.y_events[0]
     if len(t_ev) < 2:
         raise NoWaveError("load", "no periodic orbit found (the tangent angle does not oscillate)")
