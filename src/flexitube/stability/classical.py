@@ -37,7 +37,12 @@ import scipy.linalg as sla
 
 from flexitube.errors import ParameterError, check_range
 from flexitube.stability import chebyshev
-from flexitube.stability.quadeig import boundary_reduction, companion_eig, pencil_eig
+from flexitube.stability.quadeig import (
+    boundary_reduction,
+    companion_eig,
+    pencil_eig,
+    single_threaded_blas,
+)
 
 __all__ = [
     "BOUNDARY_CONDITIONS",
@@ -257,11 +262,12 @@ class ClassicalModel:
     def eigenpairs(self, u: float, s: float | None = None, vectors: bool = False):
         """All finite λ = iω of the discretisation (and eigenvectors φ at :attr:`xi`)."""
         s = self.s if s is None else s
-        if self.P is None:
-            return pencil_eig(*self.matrices(u, s), vectors=vectors)
-        Kr = self._K0r + (u * u) * self._K2r
-        Cr = None if (self._undamped and s * u == 0) else self._C0r + (s * u) * self._C1r
-        lam, v = companion_eig(Kr, Cr, vectors=vectors)
+        with single_threaded_blas():
+            if self.P is None:
+                return pencil_eig(*self.matrices(u, s), vectors=vectors)
+            Kr = self._K0r + (u * u) * self._K2r
+            Cr = None if (self._undamped and s * u == 0) else self._C0r + (s * u) * self._C1r
+            lam, v = companion_eig(Kr, Cr, vectors=vectors)
         return lam, (None if v is None else self.P @ v)
 
     # -- spectra ----------------------------------------------------------------------------

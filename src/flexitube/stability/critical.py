@@ -42,6 +42,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from flexitube.errors import ParameterError
+from flexitube.stability.quadeig import single_threaded_blas
 
 __all__ = [
     "Crossing",
@@ -176,6 +177,13 @@ def stability_map(
     :class:`StabilityMap`.  ``first_only`` stops the scan at the first unstable sample (u_cr,
     ω_cr and kind only; the windows are then not searched).
     """
+    with single_threaded_blas():
+        return _stability_map(spectrum, u_max, u_min=u_min, du=du, atol=atol, rtol=rtol,
+                              xtol=xtol, refine_extrema=refine_extrema, first_only=first_only)
+
+
+def _stability_map(spectrum, u_max, *, u_min, du, atol, rtol, xtol, refine_extrema,
+                   first_only) -> StabilityMap:
     if not (math.isfinite(u_max) and u_max > u_min):
         raise ParameterError("u_max", f"must be > {u_min}", u_max)
     if not du > 0:

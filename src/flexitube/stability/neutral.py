@@ -41,6 +41,7 @@ import numpy as np
 from flexitube.errors import ParameterError, check_range
 from flexitube.stability.classical import ClassicalModel, ClassicalPipe
 from flexitube.stability.critical import ATOL, RTOL, margin, stability_map
+from flexitube.stability.quadeig import single_threaded_blas
 
 __all__ = ["Branch", "NeutralCurve", "neutral_curve", "trace_branch"]
 
@@ -424,6 +425,12 @@ def neutral_curve(
     points (default 4 lines spread over the range); ``verify`` re-checks every interval of
     every β with a direct eigenvalue count (slow; for tests).  Dimensionless groups.
     """
+    with single_threaded_blas():
+        return _neutral_curve(pipe, beta_min, beta_max, points, u_max=u_max, n=n, seeds=seeds,
+                              verify=verify)
+
+
+def _neutral_curve(pipe, beta_min, beta_max, points, *, u_max, n, seeds, verify):
     beta_min = check_range("beta_min", beta_min, 0.0, 1.0)
     beta_max = check_range("beta_max", beta_max, 0.0, 1.0)
     if beta_max <= beta_min:

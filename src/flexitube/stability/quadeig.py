@@ -25,10 +25,48 @@ All quantities are dimensionless; nothing here knows the physics.
 
 from __future__ import annotations
 
+import threading
+from contextlib import contextmanager, nullcontext
+
 import numpy as np
 import scipy.linalg as sla
 
-__all__ = ["boundary_reduction", "companion_eig", "pencil_eig"]
+__all__ = ["boundary_reduction", "companion_eig", "pencil_eig", "single_threaded_blas"]
+
+_lock = threading.Lock()
+_depth = 0
+_controller = None
+
+
+@contextmanager
+def single_threaded_blas():
+    """Run the enclosed eigenvalue solves with one BLAS thread (re-entrant, process-wide).
+
+    The companion matrices here are small (≲ 200): OpenBLAS's threads gain nothing on them
+    and, on a loaded 2-core machine, spin-wait for each other — measured 595 ms instead of
+    8 ms for one 114 × 114 eigenproblem.  Uses threadpoolctl when installed (a no-op
+    otherwise); only the outermost of nested uses changes the setting.
+    """
+    global _depth, _controller
+    with _lock:
+        outer = _depth == 0
+        _depth += 1
+    ctx = nullcontext()
+    if outer:
+        try:
+            if _controller is None:
+                from threadpoolctl import ThreadpoolController
+
+                _controller = ThreadpoolController()
+            ctx = _controller.limit(limits=1, user_api="blas")
+        except Exception:  # threadpoolctl missing or no BLAS found: leave BLAS as it is
+            ctx = nullcontext()
+    try:
+        with ctx:
+            yield
+    finally:
+        with _lock:
+            _depth -= 1
 
 
 def boundary_reduction(M: np.ndarray, C: np.ndarray, K: np.ndarray, bc_rows):
