@@ -15,6 +15,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg as sla
 
+from flexitube.stability.quadeig import single_threaded_blas
+
 
 def _eliminate_algebraic(P0, P1, P2):
     """Reduce by the rows with zero P1 and P2; returns (P0r, P1r, P2r, E) with v = E v_r."""
@@ -69,7 +71,13 @@ def polyeig(P0, P1, P2, vectors: bool = False, cutoff: float = 1e10):
     After the exact elimination of algebraic rows (module docstring), an eigenvalue of the
     QZ fallback is kept when |λ| < ``cutoff`` × the pencil's natural scale
     max((‖P0‖/‖P2‖)^{1/2}, ‖P1‖/‖P2‖) -- infinite eigenvalues come out with β ≈ 0.
+    One BLAS thread: these problems are small (:func:`.quadeig.single_threaded_blas`).
     """
+    with single_threaded_blas():
+        return _polyeig(P0, P1, P2, vectors, cutoff)
+
+
+def _polyeig(P0, P1, P2, vectors, cutoff):
     Q0, Q1, Q2, E = _eliminate_algebraic(np.asarray(P0), np.asarray(P1), np.asarray(P2))
     n_before = Q0.shape[1]
     stat = _eliminate_static_unknowns(Q0, Q1, Q2)
