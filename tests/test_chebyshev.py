@@ -32,7 +32,9 @@ def test_polynomials_exact(n):
         assert np.max(np.abs(D[k] @ p(x) - exact)) <= 50 * n ** (2 * (k + 1)) * 2.2e-16 * scale
 
 
-@pytest.mark.parametrize("n,tol", [(16, [1e-12, 1e-11, 1e-9, 1e-7]), (24, [1e-12, 1e-10, 1e-8, 1e-6])])
+@pytest.mark.parametrize(
+    "n,tol", [(16, [1e-12, 1e-11, 1e-9, 1e-7]), (24, [1e-12, 1e-10, 1e-8, 1e-6])]
+)
 def test_exponential_spectral(n, tol):
     a = 2.0
     x = chebyshev.nodes(n)
