@@ -114,6 +114,7 @@ def test_system_mapping():
     np.testing.assert_allclose(np.asarray(sys.gravity), [-9.81, 0, 0], atol=1e-12)
     assert float(sys.outlet_pressure) == 100.0 and float(sys.drag) == 0.5
     assert sys.open_flow and float(sys.inflow.value) == 3.0
-    (load,) = sys.loads
+    load, moment = sys.loads
     assert load.index == 5 and load.kind == "force"
     np.testing.assert_allclose(np.asarray(load.value), [1.0, 0, 0], atol=1e-12)
+    assert moment.kind == "moment" and not np.any(np.asarray(moment.value))

@@ -54,3 +54,41 @@ def test_run_rings_at_the_first_bending_frequency(tmp_path, monkeypatch, capsys)
     assert ds.attrs["summary_kind"] == "oscillating"
     assert ds.attrs["summary_frequency_hz"] == pytest.approx(f1, rel=0.02)
     assert capsys.readouterr().out.startswith("oscillating at")
+
+
+LOADED = """\
+[tube]
+length = 0.5
+[fluid]
+density = 0.0
+[[loads.point]]
+force = [0.0, 0.0, 0.0]   # a dead tip force along the axis, varied by `critical`
+[discretisation]
+elements = 8
+[critical]
+param = "loads.point[0].force[0]"
+low = 0.0
+high = -1.0
+tolerance = 1e-5
+"""
+
+
+def test_modes_and_critical_tip_load(tmp_path, monkeypatch, capsys):
+    """Beam frequency λ₁²√(EI/m)/(2πL²) and Euler's load π²EI/(4L²) of the cantilever
+    (validation.md §1, §5), through ``flexitube modes/critical --json``."""
+    import json
+
+    monkeypatch.setenv("FLEXITUBE_CACHE_DIR", "")
+    case = tmp_path / "loaded.toml"
+    case.write_text(LOADED)
+    ro, ri, E = 0.011, 0.008, 5e6
+    EI = E * math.pi * (ro**4 - ri**4) / 4
+    m = 1200 * math.pi * (ro**2 - ri**2)
+    assert run(["modes", str(case), "--json", "--count", "2"]) == 0
+    modes = json.loads(capsys.readouterr().out)
+    f1 = 1.87510407**2 * math.sqrt(EI / m) / (2 * math.pi * 0.5**2)
+    assert modes["stable"] and modes["modes"][0]["frequency_hz"] == pytest.approx(f1, rel=0.02)
+    assert run(["critical", str(case), "--json"]) == 0
+    crit = json.loads(capsys.readouterr().out)
+    assert crit["kind"] == "divergence" and crit["unit"] == "N"
+    assert crit["value"] == pytest.approx(-math.pi**2 * EI / (4 * 0.5**2), rel=0.02)

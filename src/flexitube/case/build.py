@@ -165,14 +165,15 @@ def _point_loads(case: Case, place: Placement, n_elements: int):
             rise = jnp.clip((t - t0) / tr, 0.0, 1.0) if tr > 0 else (t >= t0) * 1.0
             return rise * (t < t1)
 
+        # both entries even when zero: systems that differ only in a load's value then share
+        # their compiled code (critical-value searches vary it)
         for vec, make, index in ((p.force, point_force, node), (p.moment, point_moment, element)):
-            if any(vec):
-                v = tuple(place.to_sim(vec).tolist())
-                if t0 == 0 and tr == 0 and math.isinf(t1):
-                    loads.append(make(index, v))
-                else:
-                    loads.append(make(index, function=lambda t, v=v, f=factor:
-                                      f(t) * jnp.asarray(v)))
+            v = tuple(place.to_sim(vec).tolist())
+            if t0 == 0 and tr == 0 and math.isinf(t1):
+                loads.append(make(index, v))
+            else:
+                loads.append(make(index, function=lambda t, v=v, f=factor:
+                                  f(t) * jnp.asarray(v)))
     return tuple(loads)
 
 
@@ -445,8 +446,8 @@ def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
     tol = 1e-9 * max(1.0, float(np.max(np.abs(lam))))
     stable = bool(worst.real <= tol)
     if stable:
-        verdict = (f"stable: every growth rate ≤ 0 (least damped: {abs(worst.imag) / 2 / np.pi:.4g}"
-                   f" Hz, rate {worst.real:.3g} 1/s)")
+        verdict = (f"stable: no mode grows (largest growth rate {worst.real:.2g} 1/s, at "
+                   f"{abs(worst.imag) / 2 / np.pi:.4g} Hz)")
     elif abs(worst.imag) <= 1e-8 * max(1.0, abs(worst)):
         verdict = f"unstable by divergence: a static mode grows at {worst.real:.4g} 1/s"
     else:
@@ -486,54 +487,97 @@ def _unit_of(case: Case, key: str) -> str:
     return _unit(parts)
 
 
+def _growth(sys):
+    """(largest Re λ in 1/s, |Im λ| of that mode in rad/s) of ``sys`` about its equilibrium."""
+    from flexitube.dynamics import growth_rate, linearise
+
+    eq = _equilibrium(sys)
+    return growth_rate(linearise(sys, eq.state))
+
+
+def _unstable(g: float, w: float) -> float:
+    """Growth rate minus a round-off allowance: an undamped, conservative system has
+    eigenvalues on the imaginary axis, computed with |Re λ| ~ 1e-12 |λ|; > 0 means unstable."""
+    return g - 1e-8 * max(1.0, abs(w))
+
+
 def critical_value(case: Case, key: str | None = None, *, low: float | None = None,
-                   high: float | None = None) -> CriticalResult:
-    """Smallest value of the numeric case key ``key`` (default ``critical.param``) in
-    [low, high] at which the equilibrium loses stability (flexitube.dynamics.linearise.
-    critical_parameter: a scan, then Brent's method on the largest growth rate).
+                   high: float | None = None, n_scan: int = 9) -> CriticalResult:
+    """First value of the numeric case key ``key`` (default ``critical.param``), going from
+    ``low`` to ``high`` (either order), at which the equilibrium loses stability: the largest
+    growth rate Re λ of the case linearised about its equilibrium
+    (flexitube.dynamics.linearise) is scanned at ``n_scan`` points and the crossing located
+    by Brent's method to ``critical.tolerance`` (relative). Flutter if the critical mode
+    oscillates, divergence if it is static.
 
     ``low`` defaults to ``critical.low`` or 0; ``high`` to ``critical.high`` or, when not
     given, the interval is doubled from max(2 × the case value, 1) until stability is lost
     (at most 6 doublings).
     """
-    from flexitube.dynamics.linearise import critical_parameter
+    from scipy.optimize import brentq
 
     key = key or case.critical.param
     base = case.numeric(key)
     lo = low if low is not None else (case.critical.low if case.critical.low is not None else 0.0)
     hi = high if high is not None else case.critical.high
-    if hi is not None and not hi > lo:
-        raise ParameterError("--high", f"must be > the lower end ({lo:g})", hi)
+    if hi is not None and hi == lo:
+        raise ParameterError("--high", f"must differ from the lower end ({lo:g})", hi)
     fixed = case.with_value("initial.shape", "straight")
-    n_elements = fixed.discretisation.elements
     if key == "fluid.speed" and fixed.fluid.ramp_time:
         fixed = fixed.with_value("fluid.ramp_time", 0.0)
+    cache: dict[float, tuple[float, float]] = {}
 
-    def make(x):
-        return system(fixed.with_value(key, float(x)), elements=n_elements)
+    def growth(x):
+        x = float(x)
+        if x not in cache:
+            cache[x] = _growth(system(fixed.with_value(key, x)))
+        return cache[x]
+
+    def f(x):
+        return _unstable(*growth(x))
 
     tol = case.critical.tolerance
-    intervals = [(lo, hi)] if hi is not None else []
     if hi is None:
-        top = max(2 * abs(base), 1.0, lo + 1.0)
-        intervals = [(lo, top * 2**k) for k in range(7)]
-    found = None
-    for a, b in intervals:
-        found = critical_parameter(make, a, b, xtol=tol * max(abs(b), 1e-12))
-        if found is not None:
-            break
-    a, b = intervals[-1] if found is None else (a, b)
+        top = max(2 * abs(base), 1.0, abs(lo) + 1.0)
+        tops = [lo + top * 2**k for k in range(7)]
+    else:
+        tops = [hi]
     unit = _unit_of(case, key)
     u = f" {unit}" if unit else ""
+    found = None
+    start = lo
+    for b in tops:
+        xs = np.linspace(start, b, n_scan)
+        prev = None
+        for x in xs:
+            if f(x) > 0:
+                found = (prev, x)
+                break
+            prev = x
+        if found is not None:
+            break
+        start = b
     if found is None:
-        return CriticalResult(key, None, unit, None, None, [a, b], {},
-                              f"{key}: stable over [{a:g}, {b:g}]{u}")
-    freq = found.frequency / (2 * np.pi) if found.kind == "flutter" else 0.0
+        return CriticalResult(key, None, unit, None, None, [lo, tops[-1]], {},
+                              f"{key}: stable over [{lo:g}, {tops[-1]:g}]{u}")
+    a, b = found
+    if a is None:
+        xc = lo
+        message_tail = " (already unstable at the lower end)"
+    else:
+        xc = brentq(f, a, b, xtol=tol * max(abs(a), abs(b), 1e-300))
+        message_tail = ""
+    step = 1e-3 * max(abs(b - (a if a is not None else lo)), 1e-12)
+    beyond = xc + (step if b > (a if a is not None else lo) else -step)
+    _, w = growth(beyond)
+    _, w_at = growth(xc)
+    kind = "divergence" if w < 1e-6 * max(1.0, w_at) + 1e-9 else "flutter"
+    freq = w_at / (2 * np.pi) if kind == "flutter" else 0.0
     groups = {}
     if key == "fluid.speed":
-        g = fixed.with_value(key, found.value).dimensionless()
+        g = fixed.with_value(key, xc).dimensionless()
         groups = {"u": g["u"], "beta": g["beta"]}
-    what = f"flutter at {freq:.4g} Hz" if found.kind == "flutter" else "divergence"
+    what = f"flutter at {freq:.4g} Hz" if kind == "flutter" else "divergence"
     extra = f" (u = {groups['u']:.4g}, β = {groups['beta']:.3g})" if groups else ""
-    return CriticalResult(key, float(found.value), unit, found.kind, float(freq), [a, b],
-                          groups, f"critical {key} = {found.value:.6g}{u}: {what}{extra}")
+    return CriticalResult(key, float(xc), unit, kind, float(freq), [lo, float(b)], groups,
+                          f"critical {key} = {xc:.6g}{u}: {what}{extra}{message_tail}")
