@@ -106,3 +106,14 @@ def test_bad_range():
         stability_map(spec, 0.0)
     with pytest.raises(ParameterError):
         stability_map(spec, 1.0, du=0.0)
+
+
+def test_is_stable_follows_crossings():
+    def spec(u):
+        a = 3.0 - 1j * (u - 1.03) * (2.95 - u)
+        return np.array(pair(a))
+
+    res = stability_map(spec, 4.0)
+    assert res.is_stable(0.5) and not res.is_stable(2.0) and res.is_stable(3.5)
+    start = stability_map(lambda u: np.array(pair(2.0 + 1j * (u - 0.53))), 2.0)
+    assert not start.is_stable(0.1) and start.is_stable(1.0)
