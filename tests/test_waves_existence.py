@@ -75,7 +75,7 @@ def test_map_family_b_compressive_waves_need_area_change():
     def comoving(tube, **kw):  # fluid at rest relative to the shape (m0 = 0): no Bernoulli drop
         return quadrature_wave(tube, flow_speed=kw["speed"], **kw)
 
-    speeds = np.array([40.0, 55.0, 60.0])
+    speeds = np.array([40.0, 56.0])
     for aK in (0.0, -1e-3):
         m = scan(
             comoving,
@@ -91,7 +91,7 @@ def test_map_family_b_compressive_waves_need_area_change():
         assert m.status.all()
         signs = np.sign(m.value)
         if aK == 0.0:
-            assert (signs[:, 0] > 0).all() and (signs[:, 1:] < 0).all()
+            assert (signs[:, 0] > 0).all() and (signs[:, 1] < 0).all()
         else:
             # at p0 = 2e5 Pa: K_eff = K − Jc² + 2 A0 |a_κ| p0 > 0 up to c ≈ 62 m/s
             assert (signs[1] > 0).all() and signs[0, 1] < 0

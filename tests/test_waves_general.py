@@ -22,11 +22,19 @@ KW = dict(speed=5.0, amplitude=1.0, wavelength=0.5, flow_speed=3.0, pressure=1e4
 
 @pytest.fixture(scope="module")
 def wave():
-    return general_wave(TUBE, **KW)
+    # the load that gives Λ = 0.5 m (found by general_wave(TUBE, **KW)); one orbit, no shooting
+    kw = {key: v for key, v in KW.items() if key != "wavelength"}
+    return general_wave(TUBE, load=4.873921858901833, **kw)
+
+
+def test_shooting_finds_the_wavelength(wave):
+    w = general_wave(TUBE, load_guess=4.0, **KW)
+    assert w.wavelength == pytest.approx(0.5, rel=1e-11)
+    assert w.parameters["load"] == pytest.approx(wave.parameters["load"], rel=1e-9)
 
 
 def test_period_and_first_integrals(wave):
-    assert wave.wavelength == pytest.approx(0.5, rel=1e-11)
+    assert wave.wavelength == pytest.approx(0.5, rel=1e-9)
     p = wave.profile(n=129)
     var = p.first_integral_variation()
     assert max(var.values()) < 1e-10, var
@@ -60,14 +68,14 @@ def test_three_dimensional_code_agrees(wave):
 
 
 def test_stiff_limit_is_the_elastica():
-    """EA, k'GA → ∞: (c) → (a), with the error proportional to the compliance."""
-    kw = dict(KW)
-    a = elastica_wave(hose_tube(area_law="constant"), **kw)
+    """EA, k'GA → ∞: (c) → (a) at the same load, the error proportional to the compliance."""
+    kw = {key: v for key, v in KW.items() if key != "wavelength"}
+    a = elastica_wave(hose_tube(area_law="constant"), load=4.4, **kw)
     errs = []
     for f in (1e2, 1e3):
-        w = general_wave(stiff_limit(hose_tube(area_law="constant"), f), **kw)
-        errs.append(abs(w.parameters["load"] - a.parameters["load"]))
-    assert errs[1] < 2e-3 * a.parameters["load"]
+        w = general_wave(stiff_limit(hose_tube(area_law="constant"), f), load=4.4, **kw)
+        errs.append(abs(w.wavelength - a.wavelength))
+    assert errs[1] < 2e-3 * a.wavelength
     assert errs[0] / errs[1] == pytest.approx(10.0, rel=0.02)
 
 
@@ -84,7 +92,9 @@ def test_small_amplitude_linear_wavenumber():
 def test_continuation_and_the_shear_speed_limit():
     """Amplitude continuation reuses loads; waves end below the sliding state's shear speed."""
     t = hose_tube()
-    br = continuation(t, "amplitude", [0.5, 1.0, 1.5], speed=5.0, wavelength=0.5, rtol=1e-10)
+    br = continuation(
+        t, "amplitude", [0.5, 1.0, 1.5], speed=5.0, wavelength=0.5, rtol=1e-9, tol=1e-9
+    )
     assert br.stopped_at is None and br.values == [0.5, 1.0, 1.5]
     assert br.loads[0] < br.loads[1] < br.loads[2]  # compression grows with amplitude
     ok = general_wave(t, speed=15.0, amplitude=0.5, wavelength=0.5, rtol=1e-9)

@@ -278,17 +278,22 @@ def spatial_residual(a, tube, k, Nc, Lam, mm, inextensible: bool):
     return r_m if inextensible else jnp.concatenate([r_m, r_n])
 
 
-@partial(jax.jit, static_argnames=("inextensible",))
-def spatial_rhs(tube, k, Nc, z, guess, inextensible: bool):
+@partial(jax.jit, static_argnames=("inextensible", "fast"))
+def spatial_rhs(tube, k, Nc, z, guess, inextensible: bool, fast: bool = False):
     """Right-hand side of the 3D reduced ODE (waves.md (2.6)) and the strains used.
 
     z = (R (3), q (4), 𝔪 (3)); R' = ΛΓ, q' = ½ q ⊗ (0, Ω), 𝔪' = −Ω × 𝔪 − Γ × Λᵀ N.
-    Returns (dz/dξ, a, converged, det).
+    Returns (dz/dξ, a, converged, det); with ``fast``, three unrolled Newton steps and
+    ``converged`` is the last relative step (as :func:`planar_rhs`).
     """
     q = z[3:7]
     Lam = quat_to_matrix(q)
     mm = z[7:10]
-    a, ok, det = _newton(lambda a: spatial_residual(a, tube, k, Nc, Lam, mm, inextensible), guess)
+
+    def fun(a):
+        return spatial_residual(a, tube, k, Nc, Lam, mm, inextensible)
+
+    a, ok, det = _newton_unrolled(fun, guess) if fast else _newton(fun, guess)
     Omega = a[:3]
     Gamma = E1 if inextensible else a[3:]
     dR = Lam @ Gamma

@@ -28,10 +28,11 @@ from flexitube.waves.profile import NoWaveError, WaveProfile
 from flexitube.waves.reduced import WaveConstants
 
 
-@partial(jax.jit, static_argnames=("inextensible",))
-def _rhs_flat(tube, k, Nc, z, guess, inextensible):
-    dz, a, ok, det = reduced.spatial_rhs(tube, k, Nc, z, guess, inextensible)
-    return jnp.concatenate([dz, a, jnp.array([ok.astype(float), det])])
+@partial(jax.jit, static_argnames=("inextensible", "fast"))
+def _rhs_flat(tube, k, Nc, z, guess, inextensible, fast=False):
+    dz, a, ok, det = reduced.spatial_rhs(tube, k, Nc, z, guess, inextensible, fast)
+    flag = (ok <= 1e-14).astype(float) if fast else ok.astype(float)
+    return jnp.concatenate([dz, a, jnp.array([flag, det])])
 
 
 @jax.jit
@@ -60,9 +61,11 @@ class SpatialSystem:
         self.guess = jnp.asarray(out[10 : 10 + self.na])
 
     def _eval(self, z):
-        return np.asarray(
-            _rhs_flat(self.tube, self.k, self.Nc, jnp.asarray(z), self.guess, self.inext)
-        )
+        zj = jnp.asarray(z)
+        out = np.asarray(_rhs_flat(self.tube, self.k, self.Nc, zj, self.guess, self.inext, True))
+        if out[10 + self.na] != 1.0:  # warm start not good enough: Newton to convergence
+            out = np.asarray(_rhs_flat(self.tube, self.k, self.Nc, zj, self.guess, self.inext))
+        return out
 
     def __call__(self, xi, z):
         out = self._eval(z)
@@ -119,20 +122,10 @@ class SpatialWave:
             raise NoWaveError("speed", f"no smooth wave: {exc}") from None
         Z = sol.y.T
         A = np.zeros((Z.shape[0], 6))
-        g = jnp.asarray(self.strains0, float)
-        for i, z in enumerate(Z):
-            out = np.asarray(
-                _rhs_flat(
-                    self.tube,
-                    self.constants,
-                    jnp.asarray(self.load, float),
-                    jnp.asarray(z),
-                    g,
-                    self.inextensible,
-                )
-            )
-            a = out[10 : 10 + sysm.na]
-            g = jnp.asarray(a)
+        sysm.guess = jnp.asarray(self.strains0, float)
+        for i, z in enumerate(Z):  # warm-started along the orbit
+            a = sysm._eval(z)[10 : 10 + sysm.na]
+            sysm.guess = jnp.asarray(a)
             A[i, :3] = a[:3]
             A[i, 3:] = a[3:] if not self.inextensible else (1.0, 0.0, 0.0)
         return Z, A

@@ -148,8 +148,9 @@ def ring_roots(tube, k: WaveConstants, kappa0: float, lam_max: float = 10.0, n: 
     """
     lam = np.linspace(lam_max / n, lam_max, n)
     f = np.asarray(_hoop_many(tube, k, float(kappa0), jnp.asarray(lam)))
-    f = np.where(np.asarray(_ring_volume_many(tube, float(kappa0), jnp.asarray(lam))) > 0, f,
-                 np.nan)
+    f = np.where(
+        np.asarray(_ring_volume_many(tube, float(kappa0), jnp.asarray(lam))) > 0, f, np.nan
+    )
     roots = []
     for i in range(n - 1):
         if np.isfinite(f[i]) and np.isfinite(f[i + 1]) and f[i] * f[i + 1] < 0:
