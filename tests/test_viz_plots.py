@@ -18,7 +18,7 @@ from flexitube.case import Case
 from flexitube.case.runner import run_case
 from flexitube.errors import ParameterError
 from flexitube.io.netcdf import load
-from flexitube.viz.animate import animate, frame_indices
+from flexitube.viz.animate import animate, frame_indices, playback_indices
 from flexitube.viz.plots import KINDS, figure, plot_snapshots, project, save_figure, view_basis
 from flexitube.viz.viewer import TUBE_RGB, viewer_data, write_viewer
 
@@ -73,6 +73,11 @@ def test_gif_and_mp4(results, tmp_path):
     with pytest.raises(ParameterError, match=r"^--out: must end in .gif or .mp4"):
         animate(ds, tmp_path / "a.avi")
     np.testing.assert_array_equal(frame_indices(10, 4), [0, 3, 6, 9])
+    t = np.arange(0.0, 2.0001, 0.01)  # 2 s saved every 10 ms
+    idx, speed = playback_indices(t, 25, 300)  # real time: every 40 ms
+    assert len(idx) == 51 and speed == pytest.approx(1.0) and idx[1] == 4
+    idx, speed = playback_indices(t, 25, 26)  # too many: twice as fast
+    assert len(idx) == 26 and speed == pytest.approx(2.0)
 
 
 def test_viewer_is_self_contained_and_holds_the_frames(results, tmp_path):

@@ -63,10 +63,10 @@ def animate(
             help=".gif or .mp4 (MP4 needs imageio-ffmpeg); default RESULTS/animation.gif.",
         ),
     ] = None,
-    fps: Annotated[int, typer.Option(min=1, max=120, help="Frames per second.")] = 20,
+    fps: Annotated[int, typer.Option(min=1, max=120, help="Frames per second.")] = 25,
     frames: Annotated[
-        int, typer.Option(min=2, max=5000, help="Number of frames (saved states are subsampled).")
-    ] = 150,
+        int, typer.Option(min=2, max=5000, help="Most frames (real time if enough, else faster).")
+    ] = 300,
 ) -> None:
     """Animate a run (side view in the plane of motion) as a GIF or MP4."""
     from flexitube.io.netcdf import load

@@ -31,11 +31,28 @@ def frame_indices(n_saved: int, max_frames: int) -> np.ndarray:
     return np.unique(np.linspace(0, n_saved - 1, min(max_frames, n_saved)).round().astype(int))
 
 
-def animate(ds, out, *, fps: int = 20, max_frames: int = 150, dpi: int = 80) -> Path:
+def playback_indices(t, fps: int, max_frames: int) -> tuple[np.ndarray, float]:
+    """Saved-state indices for an animation at ``fps`` frames per second: real time
+    (one frame every 1/fps simulated seconds) when that needs at most ``max_frames`` frames,
+    else sped up to fit. Returns (indices, speed-up factor ≥ 1, or < 1 when the states are
+    saved less often than 1/fps and each is shown once)."""
+    t = np.asarray(t, dtype=float)
+    span = t[-1] - t[0]
+    if len(t) < 2 or span <= 0:
+        return np.arange(len(t)), 1.0
+    n_real = int(np.floor(span * fps)) + 1
+    n = min(n_real, max_frames, len(t))
+    targets = t[0] + np.linspace(0.0, span, n)
+    idx = np.unique(np.abs(t[None, :] - targets[:, None]).argmin(axis=1))
+    return idx, span / max((len(idx) - 1) / fps, 1e-300)
+
+
+def animate(ds, out, *, fps: int = 20, max_frames: int = 300, dpi: int = 80) -> Path:
     """Write an animation of the results Dataset ``ds`` to ``out`` (.gif or .mp4); returns it.
 
-    ``fps`` frames per second of the file; at most ``max_frames`` saved states are shown
-    (evenly spread, so the whole run plays in max_frames / fps seconds). Frames are rendered
+    ``fps`` frames per second of the file. The run plays in real time when at most
+    ``max_frames`` frames suffice, else faster (the title shows the speed-up; see
+    :func:`playback_indices`). Frames are rendered
     by blitting the moving tube onto a pre-rendered background (a few ms per frame) and
     encoded with Pillow (GIF, fixed adaptive palette) or ffmpeg (MP4, H.264, yuv420p).
     """
@@ -52,7 +69,7 @@ def animate(ds, out, *, fps: int = 20, max_frames: int = 150, dpi: int = 80) -> 
     basis = view_basis(ds)
     p = project(ds, basis)
     t = ds["time"].values
-    idx = frame_indices(len(t), max_frames)
+    idx, speed = playback_indices(t, fps, max_frames)
     finite = np.isfinite(p[idx]).all(axis=(1, 2))
     idx = idx[finite] if finite.any() else idx[:1]
     closed = ds.attrs.get("topology") == "ring"
@@ -81,6 +98,7 @@ def animate(ds, out, *, fps: int = 20, max_frames: int = 150, dpi: int = 80) -> 
     (line,) = ax.plot([], [], color=TUBE_COLOUR, lw=width, solid_capstyle="round")
     label = fig.text(0.5, 0.97, "", ha="center", va="top", fontsize="small")
     background = canvas.copy_from_bbox(fig.bbox)
+    rate = "" if abs(speed - 1) < 0.05 else f"   (×{speed:.3g} speed)"
     frames = []
     for k in range(len(idx)):
         xs, ys = x[k], y[k]
@@ -88,7 +106,7 @@ def animate(ds, out, *, fps: int = 20, max_frames: int = 150, dpi: int = 80) -> 
             xs, ys = np.append(xs, xs[0]), np.append(ys, ys[0])
         canvas.restore_region(background)
         line.set_data(xs, ys)
-        label.set_text(f"{title}   t = {t[idx[k]]:.3f} s\n{summary}".strip())
+        label.set_text(f"{title}   t = {t[idx[k]]:.3f} s{rate}\n{summary}".strip())
         ax.draw_artist(line)
         fig.draw_artist(label)
         frames.append(np.asarray(canvas.buffer_rgba())[..., :3].copy())

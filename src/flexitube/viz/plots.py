@@ -139,8 +139,18 @@ def plot_spacetime(ds, ax=None):
 
 
 def snapshot_times(ds, count: int) -> np.ndarray:
-    """Indices of ``count`` saved states evenly spread over the run (last one included)."""
-    n = ds.sizes["time"]
+    """Indices of ``count`` saved states: spread over the last period when the run ends in an
+    oscillation (``summary_frequency_hz`` attribute, period < half the run), so that the
+    snapshots show the shape of the cycle; otherwise evenly over the run (last included)."""
+    t = ds["time"].values
+    n = len(t)
+    f = ds.attrs.get("summary_frequency_hz")
+    kind = ds.attrs.get("summary_kind")
+    if f is not None and np.isfinite(f) and f > 0 and kind in ("fluttering", "oscillating"):
+        period = 1.0 / float(f)
+        if period < 0.5 * (t[-1] - t[0]):
+            targets = t[-1] - period + period * np.arange(count) / count
+            return np.unique(np.searchsorted(t, targets).clip(0, n - 1))
     return np.unique(np.linspace(0, n - 1, min(count, n)).round().astype(int))
 
 
@@ -151,7 +161,8 @@ def project(ds, basis=None) -> np.ndarray:
 
 
 def plot_snapshots(ds, ax=None, count: int = 8, plane: tuple[int, int] = (0, 1)):
-    """The centre line at ``count`` times, coloured from early (light) to late (dark), in the
+    """The centre line at ``count`` times (:func:`snapshot_times`: the last period of an
+    oscillation, else the whole run), coloured from early (light) to late (dark), in the
     plane of the tube axis and its main direction of motion (``plane`` picks two of
     axis/motion/third), m, equal aspect."""
     ax = _axes(ax)
@@ -162,6 +173,11 @@ def plot_snapshots(ds, ax=None, count: int = 8, plane: tuple[int, int] = (0, 1))
     t = ds["time"].values
     cmap = colormaps["Oranges"]
     closed = ds.attrs.get("topology") == "ring"
+    x0, y0 = p[0, :, plane[0]], p[0, :, plane[1]]
+    if idx[0] != 0:  # the snapshots cover the last period: show where the run started
+        if closed:
+            x0, y0 = np.append(x0, x0[0]), np.append(y0, y0[0])
+        ax.plot(x0, y0, color="0.6", lw=1, ls="--", label=f"t = {t[0]:.3g} s")
     for k, i in enumerate(idx):
         x, y = p[i, :, plane[0]], p[i, :, plane[1]]
         if closed:
