@@ -36,12 +36,17 @@ def _shape_error_after_one_period(tube, w, N):
     st = sample_wave(w, N, topology="periodic")
     system = dyn.tube_system(tube, w.wavelength, N, topology="periodic")
     kw = {"flow_speed": st.flow_speed} if float(tube.fluid_density) > 0 else {}
-    s0 = dyn.initial_state(system, position=st.position, quaternion=st.quaternion,
-                           velocity=st.velocity, angular_velocity=st.angular_velocity, **kw)
+    s0 = dyn.initial_state(
+        system,
+        position=st.position,
+        quaternion=st.quaternion,
+        velocity=st.velocity,
+        angular_velocity=st.angular_velocity,
+        **kw,
+    )
     T = w.wavelength / C
     n_steps = 2 * N
-    sol = dyn.simulate(system, dyn.ImplicitMidpoint(T / n_steps), s0, t1=T,
-                       save_every=n_steps)
+    sol = dyn.simulate(system, dyn.ImplicitMidpoint(T / n_steps), s0, t1=T, save_every=n_steps)
     assert sol["time"][-1] == pytest.approx(T)
     return shape_error(w, st.s_node, sol["position"][-1], sol["time"][-1])
 
