@@ -141,6 +141,8 @@ def _critical_mode(omega: np.ndarray, atol: float, rtol: float) -> complex:
     O(ε) accurate (Kato), so the real part is averaged over eigenvalues within 1e-3 |ω|.
     """
     omega = np.asarray(omega)
+    if omega.size == 0:  # no resolved mode at this flow speed: nothing to report
+        return complex(math.nan, math.nan)
     m = omega.imag + atol + rtol * np.abs(omega)
     j = int(np.argmin(m))
     w = complex(omega[j])
@@ -150,6 +152,24 @@ def _critical_mode(omega: np.ndarray, atol: float, rtol: float) -> complex:
     if cluster.size > 1:
         w = complex(float(np.mean(cluster.real)), w.imag)
     return w
+
+
+def _static_mode_among_unstable(omega: np.ndarray, atol: float, rtol: float,
+                                div_tol: float = 1e-6) -> bool:
+    """True if a non-oscillatory mode grows at least half as fast as the fastest one.
+
+    Needed where many modes cross together (a change of type of the operator, e.g. the axial
+    divergence of the geometric model, docs/theory/geometric.md §4): the most unstable of
+    them need not be the static one.
+    """
+    omega = np.asarray(omega)
+    growth = -(omega.imag + atol + rtol * np.abs(omega))
+    unstable = growth > 0
+    if not np.any(unstable):
+        return False
+    static = unstable & (np.abs(omega.real) <= div_tol * np.maximum(1.0, np.abs(omega)))
+    return bool(np.any(static)) and float(np.max(growth[static])) >= 0.5 * float(
+        np.max(growth[unstable]))
 
 
 def _kind(omega: complex, div_tol: float = 1e-6) -> str:
@@ -258,11 +278,12 @@ def _stability_map(spectrum, u_max, *, u_min, du, atol, rtol, xtol, refine_extre
             root = brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps)
         # the crossing mode: just on the unstable side of the root
         side = b if loses else a
-        probe = root + (1 if loses else -1) * min(1e-8, 0.5 * abs(side - root))
+        probe = root + (1 if loses else -1) * min(1e-7 * max(1.0, abs(root)),
+                                                  0.5 * abs(side - root))
         w = _critical_mode(spec(root), atol, rtol)
         w_probe = _critical_mode(spec(probe), atol, rtol)
         kind = "divergence" if _kind(w) == "divergence" or _kind(w_probe) == "divergence" \
-            else "flutter"
+            or _static_mode_among_unstable(spec(probe), atol, rtol) else "flutter"
         if kind == "divergence":
             w = complex(0.0, w.imag)
         crossings.append(Crossing(u=float(root), omega=w, loses=loses, kind=kind))

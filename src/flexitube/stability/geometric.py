@@ -179,8 +179,13 @@ def _converged(op, fields, length, n, left, right, n_modes, rtol):
     w2 = -1j * polyeig(*_assemble(op, fields, length, n + n // 2, left, right))
     w1 = w1[np.argsort(np.abs(w1))]
     # absolute floor of the convergence test: the scale of the block's lowest few modes, so a
-    # mode passing through ω = 0 (divergence) is judged absolutely, not relative to itself
-    floor = max(float(np.max(np.abs(w1[:8]))), 1e-300)
+    # mode passing through ω = 0 (divergence) is judged absolutely, not relative to itself;
+    # bounded below by 0.1 × the block's wave frequency (stiffness/inertia)^{1/2}/L, because
+    # at a change of type of the operator (e.g. axial divergence, §4 of the theory page) all
+    # modes accumulate at ω = 0 and converge only to ~1e-5 there
+    idx = np.ix_(fields, fields)
+    wave = np.sqrt(np.max(np.abs(op.K2[idx])) / max(np.max(np.abs(op.M0[idx])), 1e-300))
+    floor = max(float(np.max(np.abs(w1[:8]))), 0.1 * wave / length, 1e-300)
     err = np.array([np.min(np.abs(w2 - w)) if len(w2) else np.inf for w in w1])
     good = err <= rtol * np.maximum(np.abs(w1), floor)
     w1, err = w1[good][:n_modes], err[good][:n_modes]
