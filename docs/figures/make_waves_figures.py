@@ -290,6 +290,45 @@ def fig_map_d(quick):
     fig.savefig(OUT / "map_d.png", dpi=120)
 
 
+def fig_simulated():
+    """Box-fitting wave (hose, empty, c = 15 m/s) simulated for one period (N = 32)."""
+    from flexitube.dynamics import ImplicitMidpoint, initial_state, simulate, tube_system
+    from flexitube.waves.initial_state import exact_positions, sample_wave, shape_error
+    from flexitube.waves.shooting import box_wave
+
+    tube = hose_tube(fluid_density=0.0)
+    c, N = 15.0, 32
+    w = box_wave(tube, speed=c, domain_length=0.5)
+    st = sample_wave(w, N, topology="periodic")
+    system = tube_system(tube, w.wavelength, N, topology="periodic")
+    s0 = initial_state(system, position=st.position, quaternion=st.quaternion,
+                       velocity=st.velocity, angular_velocity=st.angular_velocity)
+    T = w.wavelength / c
+    sol = simulate(system, ImplicitMidpoint(T / (2 * N)), s0, t1=T, save_every=N // 4)
+    fig, ax = plt.subplots(figsize=(8, 6), constrained_layout=True)
+    dy = 1.5 * np.ptp(st.position[:, 1])
+    xi = np.linspace(-0.1, 1.05, 600)
+    for i, t in enumerate(sol["time"]):
+        off = -i * dy
+        ref = exact_positions(w, xi, 0.0)
+        ax.plot(ref[:, 0], ref[:, 1] + off, "-", color="0.75", lw=4)
+        r = sol["position"][i]
+        for shift in (0.0, 0.5, 1.0):  # periodic copies of the box
+            ax.plot(r[:, 0] + shift, r[:, 1] + off, "o", ms=3, color="C0")
+            if shift == 0.5:
+                ax.plot(r[0, 0] + shift, r[0, 1] + off, "o", ms=7, color="C3")
+        err = shape_error(w, st.s_node, r, t)
+        ax.text(1.02, off, f"t = {t / T:.2f} T\nerror {err:.1e}", va="center", fontsize=8,
+                clip_on=False)
+    ax.set_xlim(-0.02, 1.0)
+    ax.set_aspect("equal")
+    ax.set_yticks([])
+    ax.set_xlabel("x (m)")
+    ax.set_title("simulated wave, N = 32 per wavelength: nodes (blue) slide along the exact\n"
+                 "shape (grey) at −c; red: one material point", fontsize=9)
+    fig.savefig(OUT / "simulated.png", dpi=120)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="coarse grids")
@@ -305,6 +344,7 @@ def main():
         "map_b_speed": lambda: fig_map_b_speed(args.quick),
         "map_c": lambda: fig_map_c(args.quick),
         "map_d": lambda: fig_map_d(args.quick),
+        "simulated": fig_simulated,
     }
     for name, fn in figs.items():
         if args.only and name not in args.only:
@@ -313,6 +353,9 @@ def main():
         try:
             fn()
         except NoWaveError as exc:  # a figure whose parameters left the existence region
+            print(f"{name}: skipped ({exc})")
+            continue
+        except ImportError as exc:  # the simulator is optional for these figures
             print(f"{name}: skipped ({exc})")
             continue
         print(f"{name}: {time.time() - t0:.1f} s")
