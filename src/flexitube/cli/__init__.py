@@ -26,6 +26,10 @@ def _register() -> None:
     stability.app.command("dispersion")(dispersion.dispersion)
     app.add_typer(stability.app, name="stability")
 
+    from flexitube.cli import waves  # exact travelling waves (issue 4)
+
+    app.command()(waves.waves)
+
     from flexitube.cli import results, simulation  # case files and results (issue 5)
 
     for command in (simulation.run, simulation.modes, simulation.critical, simulation.check,
