@@ -80,3 +80,11 @@ def test_too_slow_to_classify():
     s = analyse_motion(T, 1e-3 * np.cos(2 * np.pi * 0.15 * T))  # 1.5 periods in the run
     assert s.kind == "oscillating" and "run longer" in s.message
     assert s.frequency == pytest.approx(0.15, rel=0.1)
+
+
+def test_beating_modes_are_irregular_not_decaying():
+    rng = np.random.default_rng(0)
+    y = sum(rng.uniform(0.5, 1.0) * np.sin(2 * np.pi * f * T + rng.uniform(0, 6))
+            for f in (3.2, 4.1, 7.7, 11.3)) * 1e-3
+    s = analyse_motion(T, y)
+    assert s.kind == "oscillating" and "irregularly" in s.message

@@ -283,8 +283,17 @@ def initial_state(case: Case, sys=None):
     s = np.asarray(sys.s_node())
     lateral = _lateral(case, sys, r0)
     shape = _shape(case, s)
-    r = r0 + ini.perturbation * shape[:, None] * lateral
-    v = ini.perturbation_velocity * shape[:, None] * lateral
+    direction = shape[:, None] * lateral
+    if sys.topology == "ring":
+        # inextensional ring mode: u_r = a sin(nφ), u_θ = (a/n) cos(nφ), so ∂u_θ/∂φ = −u_r
+        # and the centre line keeps its length (a radial-only bump would stretch it and
+        # excite the stiff axial vibrations)
+        n = ini.wavenumber
+        phi = 2 * np.pi * s / case.tube.length
+        tangent = np.cross([0.0, 0.0, 1.0], lateral)  # e_θ, the direction of increasing s
+        direction = direction + (np.cos(n * phi) / n)[:, None] * tangent
+    r = r0 + ini.perturbation * direction
+    v = ini.perturbation_velocity * direction
     if ini.shape == "wave":
         k = 2 * np.pi * ini.wavenumber / case.tube.length
         c = wave_speed(case)

@@ -14,7 +14,8 @@ Method (documented in docs/user/results.md):
    quarter of the run, at least three periods, at most half). Growth rate σ (1/s):
    least-squares slope of log a_k against time over the same window, a_k half the jump
    between consecutive extremes (free of a slow offset).
-4. Classification, with w the window length:
+4. Classification, with w the window length (the envelope fit's scatter > 0.3 in log a_k:
+   ``oscillating`` irregularly, several modes):
    * non-finite values → ``failed``; |d| > 100 L → ``diverged`` (blow-up);
    * oscillatory (≥ 4 crossings in the last half): σ w > 0.2 → ``fluttering`` (growing);
      |σ w| ≤ 0.2 and a > 2 a₀ (grew from the initial amplitude a₀) → ``fluttering`` (limit
@@ -163,9 +164,18 @@ def analyse_motion(time, displacement, *, length: float = 1.0, node: int | None 
         use = (t_k >= t[-1] - window) & (a_k > noise)
         if use.sum() < 3:
             use = a_k > noise
-        sigma = float(np.polyfit(t_k[use], np.log(a_k[use]), 1)[0]) if use.sum() >= 3 else 0.0
+        scatter = 0.0
+        sigma = 0.0
+        if use.sum() >= 3:
+            coef = np.polyfit(t_k[use], np.log(a_k[use]), 1)
+            sigma = float(coef[0])
+            scatter = float(np.std(np.log(a_k[use]) - np.polyval(coef, t_k[use])))
         change = sigma * window
         f = _fmt(freq)
+        if scatter > 0.3:  # no single envelope: several modes beat (irregular motion)
+            return MotionSummary("oscillating", freq, amp, None, deflection, node,
+                                 f"oscillating irregularly (several modes; dominant {f} Hz), "
+                                 f"amplitude {_fmt(amp)} m")
         if change > 0.2:
             return MotionSummary("fluttering", freq, amp, sigma, deflection, node,
                                  f"fluttering (growing) at {f} Hz: amplitude {_fmt(amp)} m, "
