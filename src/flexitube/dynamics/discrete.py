@@ -186,28 +186,29 @@ def flow_kinematics(sys: TubeSystem, cfg: Config, vel: Tangent):
 
 
 def kinetic_energy(sys: TubeSystem, cfg: Config, vel: Tangent):
-    """Wall + fluid kinetic energy (J): the model's kinetic densities (model.md §2.1) with
-    the node velocities interpolated linearly along each element and integrated exactly by
-    two-point Gauss quadrature ("consistent" mass, default), or sampled at the two end nodes
-    (``sys.lumped_mass``). The consistent form cancels the O(Δs²) frequency error of the
-    bending stencil (frequencies converge at fourth order; discretisation.md §2)."""
+    """Wall + fluid kinetic energy (J) from the model's kinetic densities (model.md §2.1).
+
+    Wall: node velocities interpolated linearly along each element and integrated exactly by
+    two-point Gauss quadrature ("consistent" mass, default: cancels the O(Δs²) frequency
+    error of the bending stencil), or sampled at the two end nodes (``sys.lumped_mass``).
+    Fluid: always sampled at the end nodes (lumped) — the consistent fluid mass combined with
+    the centrifugal term makes short waves of a flowing tube spuriously unstable
+    (docs/theory/discretisation.md §2)."""
     tube = sys.tube
     va, vb = element_ends(sys, vel.r)
-    if sys.lumped_mass:
-        pts = ((0.0, 0.5), (1.0, 0.5))
-    else:
-        g = 0.5 / 3.0**0.5
-        pts = ((0.5 - g, 0.5), (0.5 + g, 0.5))
-    if sys.has_fluid:
-        _, Q, _, u = flow_kinematics(sys, cfg, vel)
-        G = Gamma(sys, cfg)
+    lumped = ((0.0, 0.5), (1.0, 0.5))
+    g = 0.5 / 3.0**0.5
+    pts = lumped if sys.lumped_mass else ((0.5 - g, 0.5), (0.5 + g, 0.5))
     T = 0.0
     for xi, wgt in pts:
         gam = quat_rotate_inv(cfg.q, (1.0 - xi) * va + xi * vb)
-        dens = mlag.wall_kinetic_energy_density(tube, vel.w, gam)
-        if sys.has_fluid:
-            dens = dens + mlag.fluid_kinetic_energy_density(tube, gam, G, u, Q)
-        T = T + wgt * dens
+        T = T + wgt * mlag.wall_kinetic_energy_density(tube, vel.w, gam)
+    if sys.has_fluid:
+        _, Q, _, u = flow_kinematics(sys, cfg, vel)
+        G = Gamma(sys, cfg)
+        for xi, wgt in lumped:
+            gam = quat_rotate_inv(cfg.q, (1.0 - xi) * va + xi * vb)
+            T = T + wgt * mlag.fluid_kinetic_energy_density(tube, gam, G, u, Q)
     return sys.ds * jnp.sum(T)
 
 

@@ -105,7 +105,8 @@ def equilibrium(sys: TubeSystem, guess: State | None = None, *, steps: int = 1,
     lay = make_layout(sys, gauge=True)
     X = jnp.zeros((lay.n_cells, lay.cell))
     if lay.cell == 8:
-        X = X.at[: sys.n_elements, 7].set(st.mu)
+        X = to_cells(lay, sys, X[: sys.n_nodes, 0:3], X[: sys.n_elements, 3:6],
+                     X[: sys.n_nodes, 6], st.mu)
     its, ok_all = [], True
     cfg = cfg_ref
     mu = st.mu
@@ -120,7 +121,8 @@ def equilibrium(sys: TubeSystem, guess: State | None = None, *, steps: int = 1,
         cfg_ref = cfg
         X = jnp.zeros_like(X)
         if lay.cell == 8:
-            X = X.at[: sys.n_elements, 7].set(mu)
+            X = to_cells(lay, sys, X[: sys.n_nodes, 0:3], X[: sys.n_elements, 3:6],
+                         X[: sys.n_nodes, 6], mu)
     if throw and not ok_all:
         raise RuntimeError(f"equilibrium: Newton did not converge (iterations {its})")
     p = _steady_momentum(sys, cfg)

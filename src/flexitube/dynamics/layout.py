@@ -1,11 +1,12 @@
-"""Cell layout of the Newton unknowns: one cell per node holding (Δr_i, ξ_i, Δχ_{i+1}, μ_i).
+"""Cell layout of the Newton unknowns: one cell per node holding (Δr_i, ξ_i, Δχ_i, μ_{i−1}).
 
 Cell i carries the node-i position increment (3), the rotation increment of element i (3),
-and, with fluid, the label increment Δχ_{i+1} of the *downstream* node of element i and the
-pressure multiplier μ_i of element i (the inlet label χ₀ goes to the last cell). Pairing μ_e
-with χ_{e+1} puts the non-zero ∂g_e/∂χ_{e+1} = −1 inside the diagonal block, so every leading
-block of the saddle-point Jacobian is non-singular and block elimination needs no pivoting
-across blocks (with χ_e instead, a prescribed inlet label leaves the first block singular).
+and, with fluid, the node-i label increment Δχ_i and the pressure multiplier μ_{i−1} of the
+element *upstream* of node i (cell 0 of an open tube has no multiplier). Pairing μ_{e} with
+χ_{e+1} puts the non-zero ∂g_e/∂χ_{e+1} = −1 (and its transpose) inside the diagonal block,
+so every leading block of the saddle-point Jacobian is non-singular and block elimination
+needs no pivoting across blocks (with μ_e beside χ_e a prescribed inlet label leaves the
+first block singular), while each element's terms still span only cells e and e+1.
 Slots without a variable (element N of an open tube, supports, the prescribed inlet label,
 padding) are *fixed*: their residual row is ``X − X_prescribed``. ``b`` consecutive cells form
 a super-block so that the Jacobian is block-tridiagonal (``b`` = 2 when the flow area depends
@@ -40,8 +41,9 @@ class Layout:
 
 
 def make_layout(sys: TubeSystem, *, fix_inlet_label: bool = True, gauge: bool = False) -> Layout:
-    """Layout of ``sys``; ``gauge=True`` (statics) also fixes, for cyclic tubes, node 0, the
-    frame of element 0 and the label χ₀, which removes the rigid motions and the uniform
+    """Layout of ``sys``; ``gauge=True`` (statics, linearisation) also fixes, for cyclic
+    tubes, node 0, the frame of element 0 and the label χ₀, and for open tubes without a
+    clamped end the twist of element 0: this removes the rigid motions and the uniform
     relabelling (null directions of the static problem)."""
     cs = 8 if sys.has_fluid else 6
     b = 2 if sys.area_uses_curvature else 1
@@ -50,22 +52,23 @@ def make_layout(sys: TubeSystem, *, fix_inlet_label: bool = True, gauge: bool = 
     fixed = np.zeros((ncp, cs), bool)
     fixed[nn:] = True
     fixed[N:, 3:6] = True
-    if cs == 8:
-        fixed[N:, 7] = True
-    # label χ_j lives in cell (j − 1) mod n_nodes
+    if cs == 8 and not sys.cyclic:
+        fixed[0, 7] = True
     if sys.cyclic and gauge:
         fixed[0, 0:6] = True
         if sys.has_fluid:
-            fixed[nn - 1, 6] = True
+            fixed[0, 6] = True
+    if gauge and not sys.cyclic and not (sys.left.clamped or sys.right.clamped):
+        fixed[0, 3] = True  # rigid twist about the axis (pinned/free ends) is a null mode
     if not sys.cyclic:
         fixed[0, 0:3] = sys.left.position
         fixed[nn - 1, 0:3] = sys.right.position
         if sys.has_fluid:
             if sys.open_flow:
-                fixed[nn - 1, 6] = fix_inlet_label
+                fixed[0, 6] = fix_inlet_label
             else:  # closed ends: no through-flow
+                fixed[0, 6] = True
                 fixed[nn - 1, 6] = True
-                fixed[nn - 2, 6] = True
     ds = sys.ds
     A0 = sys.tube.area_law.A0 if sys.has_fluid else 1.0
     one = jnp.ones(())
@@ -80,7 +83,8 @@ def to_cells(lay: Layout, sys: TubeSystem, r, w, chi=None, mu=None):
     X = jnp.zeros((lay.n_cells, lay.cell))
     X = X.at[:nn, 0:3].set(r).at[:N, 3:6].set(w)
     if lay.cell == 8:
-        X = X.at[:nn, 6].set(jnp.roll(chi, -1)).at[:N, 7].set(mu)
+        X = X.at[:nn, 6].set(chi)
+        X = X.at[:, 7].set(jnp.roll(mu, 1)) if sys.cyclic else X.at[1:nn, 7].set(mu)
     return X
 
 
@@ -90,7 +94,8 @@ def from_cells(lay: Layout, sys: TubeSystem, X):
     r = X[:nn, 0:3]
     w = X[:N, 3:6]
     if lay.cell == 8:
-        return r, w, jnp.roll(X[:nn, 6], 1), X[:N, 7]
+        mu = jnp.roll(X[:nn, 7], -1) if sys.cyclic else X[1:nn, 7]
+        return r, w, X[:nn, 6], mu
     return r, w, jnp.zeros(nn), jnp.zeros(N)
 
 
@@ -104,4 +109,4 @@ def unblocks(lay: Layout, Xb):
 
 def inlet_slot(sys: TubeSystem):
     """(cell, slot) of the inlet label χ₀."""
-    return sys.n_nodes - 1, 6
+    return 0, 6

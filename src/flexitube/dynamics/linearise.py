@@ -24,7 +24,7 @@ import scipy.linalg as sla
 from flexitube._jax import jnp
 from flexitube.dynamics import discrete as dd
 from flexitube.dynamics.discrete import Tangent
-from flexitube.dynamics.equilibrium import equilibrium, steady_velocity
+from flexitube.dynamics.equilibrium import equilibrium
 from flexitube.dynamics.layout import make_layout
 from flexitube.dynamics.state import State
 from flexitube.dynamics.system import TubeSystem
@@ -51,7 +51,7 @@ class LinearSystem:
 
 
 def _free_index(sys: TubeSystem) -> np.ndarray:
-    lay = make_layout(sys)
+    lay = make_layout(sys, gauge=not sys.cyclic)
     nn, N = sys.n_nodes, sys.n_elements
     fr = ~lay.fixed[:nn, 0:3]
     fw = ~lay.fixed[:N, 3:6]
@@ -72,7 +72,12 @@ def _flat(t: Tangent):
 @jax.jit
 def _matrices(sys: TubeSystem, state: State, free):
     cfg_eq, mu0 = state.config, state.mu
-    v0 = steady_velocity(sys, cfg_eq)
+    from flexitube.dynamics.state import project_velocity
+
+    # base velocity: wall at rest, the state's own node fluxes (the inflow for open tubes,
+    # the circulating flux for periodic tubes and rings)
+    vs, _ = project_velocity(sys, cfg_eq, state.momentum, state.t)
+    v0 = Tangent(jnp.zeros_like(cfg_eq.r), jnp.zeros((sys.n_elements, 3)), vs.chi)
     nn, N = sys.n_nodes, sys.n_elements
     n_all = 3 * nn + 3 * N + nn
 
@@ -169,6 +174,37 @@ def growth_rate(lin: LinearSystem, *, max_frequency: float | None = None):
     return float(md.lam.real[k]), float(abs(md.lam.imag[k]))
 
 
+def stiffness_margin(lin: LinearSystem) -> float:
+    """Smallest eigenvalue of the symmetric part of the reduced K (divergence when it crosses
+    zero; for conservative gyroscopic systems this is the static-instability criterion)."""
+    Ks = 0.5 * (lin.K + lin.K.T)
+    Ms = 0.5 * (lin.M + lin.M.T)
+    ev = sla.eigvalsh(Ks, Ms + 1e-300 * np.eye(len(Ms)))
+    return float(ev.min())
+
+
+def perturbed_state(sys: TubeSystem, eq_state: State, lin: LinearSystem, vector, lam,
+                    amplitude: float) -> State:
+    """Equilibrium plus a small real multiple of the complex mode ``vector`` (reduced
+    coordinates) with eigenvalue ``lam``: x = Re(a v), ẋ = Re(a λ v) — a state on the linear
+    mode, for checking growth rates and frequencies in time simulations."""
+    from flexitube.dynamics.state import initial_state
+
+    v = np.asarray(vector)
+    v = v / np.abs(v).max()
+    x = lin.Z @ np.real(amplitude * v)
+    xd = lin.Z @ np.real(amplitude * lam * v)
+    nn, N = sys.n_nodes, sys.n_elements
+    full = np.zeros(3 * nn + 3 * N + nn)
+    fulld = np.zeros_like(full)
+    full[lin.free] = x
+    fulld[lin.free] = xd
+    t, td = _unflat(sys, jnp.asarray(full)), _unflat(sys, jnp.asarray(fulld))
+    cfg = dd.retract(eq_state.config, Tangent(t.r, t.w, 0 * t.chi))
+    return initial_state(sys, position=cfg.r, quaternion=cfg.q, velocity=td.r,
+                         angular_velocity=td.w)
+
+
 @dataclasses.dataclass
 class Critical:
     """Critical value ``value`` of a parameter, loss ``kind`` ('flutter' or 'divergence')
@@ -181,17 +217,23 @@ class Critical:
 
 def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
                        xtol: float = 1e-6, max_frequency: float | None = None,
-                       equilibrium_steps: int = 1) -> Critical | None:
+                       equilibrium_steps: int = 1, metric: str = "growth") -> Critical | None:
     """First value in [lo, hi] where the discrete system ``make_system(value)`` loses
-    stability (max Re λ crosses 0), by a scan of ``n_scan`` points then Brent's method.
-    Each evaluation solves the equilibrium and linearises about it. Returns ``None`` if
-    stable over the whole interval."""
+    stability, by a scan of ``n_scan`` points then Brent's method. Each evaluation solves the
+    equilibrium and linearises about it. ``metric="growth"``: max Re λ crosses 0 (flutter or
+    divergence of non-conservative systems); ``"stiffness"``: the smallest eigenvalue of the
+    symmetric stiffness crosses 0 (divergence of conservative, e.g. supported, tubes — robust
+    where the spectrum is neutral below the threshold). Returns ``None`` if stable over the
+    whole interval."""
     from scipy.optimize import brentq
 
     def growth(x):
         s = make_system(x)
         eq = equilibrium(s, steps=equilibrium_steps)
-        return growth_rate(linearise(s, eq.state), max_frequency=max_frequency)
+        lin = linearise(s, eq.state)
+        if metric == "stiffness":
+            return -stiffness_margin(lin), 0.0
+        return growth_rate(lin, max_frequency=max_frequency)
 
     xs = np.linspace(lo, hi, n_scan)
     prev = None
@@ -199,11 +241,10 @@ def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
         g, w = growth(x)
         if prev is not None and prev[1] <= 0 < g:
             xc = brentq(lambda v: growth(v)[0], prev[0], x, xtol=xtol)
+            if metric == "stiffness":
+                return Critical(float(xc), "divergence", 0.0)
             _, wc = growth(xc)
-            scale = max(1.0, abs(xc))
-            kind = "divergence" if wc < 1e-4 * scale * 0 + 1e-6 * max(1.0, wc) else "flutter"
-            gpl, wpl = growth(min(hi, xc + 1e-3 * scale))
-            kind = "divergence" if wpl < 1e-6 * max(1.0, abs(wc)) + 1e-8 else "flutter"
+            kind = "divergence" if wc < 1e-6 else "flutter"
             return Critical(float(xc), kind, float(wc if kind == "flutter" else 0.0))
         prev = (x, g)
     return None

@@ -53,17 +53,20 @@ def _one_step(sys, integ, carry):
         phi0 = inflow_flux(sys, state.t)
         w["inflow"] = w["inflow"] + info["inlet_reaction"] * phi0 * integ.dt
     stats = (info["iterations"], info["converged"])
-    return (new, w), info["mu"], stats
+    half = jnp.zeros(())
+    if sys.has_fluid and sys.open_flow:
+        half = 0.5 * info["inlet_reaction"] * inflow_flux(sys, state.t) * integ.dt
+    return (new, w), (info["mu"], half), stats
 
 
-def _run_chunk(sys, integ, carry, n_valid, save_every, n_frames: int):
+def _run_chunk(sys, integ, carry, n_valid, save_every, t_start, n_frames: int):
     """``n_frames`` (static) frames, of which the first ``n_valid`` are computed; each frame
     advances ``save_every`` (traced) steps. Static chunk sizes → one compile per system
     structure, whatever the run length or saving interval."""
 
     def frame_body(c, k):
         def active(c):
-            c1, mu, (it, ok) = _one_step(sys, integ, c)
+            c1, (mu, half), (it, ok) = _one_step(sys, integ, c)
 
             def inner(_, acc):
                 cc, it_max, fails = acc
@@ -72,15 +75,18 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, n_frames: int):
 
             c2, it, fails = jax.lax.fori_loop(1, save_every, inner,
                                               (c1, it, (~ok).astype(int)))
-            return c2, mu, it, fails
+            return c2, mu, half, it, fails
 
         def idle(c):
-            return c, c[0].mu, jnp.zeros((), int), jnp.zeros((), int)
+            return c, c[0].mu, jnp.zeros(()), jnp.zeros((), int), jnp.zeros((), int)
 
-        c2, mu, it, fails = jax.lax.cond(k < n_valid, active, idle, c)
+        c2, mu, half, it, fails = jax.lax.cond(k < n_valid, active, idle, c)
         st, w = c
         f = frame(sys, st, mu)
-        f["energy_inflow_work"] = w["inflow"] + w["outlet"]
+        # the inlet reaction at t_k is an impulse over [t_k − Δt/2, t_k + Δt/2]: its first
+        # half belongs to the energy budget up to t_k
+        half = jnp.where(st.t > t_start + 0.5 * integ.dt, half, 0.0)  # nothing before t0
+        f["energy_inflow_work"] = w["inflow"] + half + w["outlet"]
         f["energy_dissipated"] = -w["dissipation"]
         f["energy_load_work"] = w["loads"]
         f["newton_iterations"] = it
@@ -92,7 +98,7 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, n_frames: int):
     return carry_end, last, frames
 
 
-_run_chunk_jit = jax.jit(_run_chunk, static_argnums=(5,))
+_run_chunk_jit = jax.jit(_run_chunk, static_argnums=(6,))
 
 
 def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
@@ -117,7 +123,7 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
     while done < n_frames_total:
         nf = min(chunk_frames, n_frames_total - done)
         carry_end, last, frames = _run_chunk_jit(system, integrator, carry, nf, save_every,
-                                                 chunk_frames)
+                                                 t0, chunk_frames)
         frames = {k: np.asarray(v)[:nf] for k, v in frames.items()}
         done += nf
         # the chunk ran save_every steps past its last frame; keep going from there unless

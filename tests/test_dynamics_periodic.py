@@ -1,0 +1,191 @@
+"""Periodic and closed tubes with flow: dispersion relation (validation.md §6, model.md §4.3
+T1), conservation over 10⁴ steps, dynamic cross-section (volume, flux, Bernoulli), and the
+banded Jacobian against a dense one."""
+
+import numpy as np
+import pytest
+
+from flexitube.dynamics import (
+    ImplicitMidpoint,
+    Inflow,
+    equilibrium,
+    initial_state,
+    linearise,
+    modes,
+    point_force,
+    simulate,
+    tube_system,
+)
+from flexitube.model import ConstantArea, StrainArea, Tube
+
+A0 = 0.01
+
+
+def t1_growth(tube, k, u0):
+    """max Im ω of the transverse dispersion relation (T1) with p0 = T0 = 0 (model.md §4.3):
+    [(m+M)ω² − 2Mu0kω + (Mu0² − λ2)k²][Jω² − Kk² − λ2] − λ2²k² = 0, perturbation e^{i(ks−ωt)}."""
+    M = tube.fluid_density * A0
+    m = tube.mass_per_length
+    l2 = float(tube.shear_stiffness[1])
+    K = float(tube.bending_stiffness[2])
+    J = float(tube.rotary_inertia[2])
+    a = np.poly1d([m + M, -2 * M * u0 * k, (M * u0**2 - l2) * k**2])
+    b = np.poly1d([J, 0.0, -K * k**2 - l2])
+    w = (a * b - np.poly1d([l2**2 * k**2])).roots
+    return w.imag.max()
+
+
+@pytest.mark.parametrize("shear,J", [(1e6, 1e-7), (300.0, 2e-3)])
+def test_periodic_growth_rate_matches_dispersion(shear, J):
+    # periodic straight tube of length 1 (k = 2π), β = 0.5, u0 = 16 m/s: only the n = 1
+    # transverse wave is unstable; classical limit (stiff shear, J → 0) and geometric model
+    tube = Tube.create(bending_stiffness=1.0, shear_stiffness=shear, mass_per_length=0.5,
+                       rotary_inertia=J, fluid_density=0.5 / A0, area_law=ConstantArea(A0))
+    u0 = 16.0
+    s = tube_system(tube, 1.0, 48, topology="periodic")
+    st = initial_state(s, flow_speed=u0)
+    lin = linearise(s, st)
+    md = modes(lin, max_frequency=2000.0)
+    g_disc = md.lam.real.max()
+    g_ref = t1_growth(tube, 2 * np.pi, u0)
+    if shear > 1e5:  # validation.md §6: growth κ√((1−β)u² − κ²) in the units of §6
+        beta, kap = 0.5, 2 * np.pi
+        u = u0 * np.sqrt(0.5)  # u = U L √(M/EI)
+        g_cl = kap * np.sqrt((1 - beta) * u**2 - kap**2) / 1.0
+        assert abs(g_ref / g_cl - 1) < 1e-3
+    assert abs(g_disc / g_ref - 1) < 0.01, (g_disc, g_ref)
+    if shear < 1e5:
+        # time simulation of the unstable wave (amplitude 1e-6 L) grows at the same rate
+        from flexitube.dynamics.linearise import perturbed_state
+
+        k = int(np.argmax(md.lam.real))
+        st1 = perturbed_state(s, st, lin, md.shapes[:, k], md.lam[k], 1e-8)
+        # re-impose the mean flux of the base state
+        st1 = initial_state(s, position=st1.config.r, quaternion=st1.config.q,
+                            velocity=None, flow_speed=u0)
+        sol = simulate(s, ImplicitMidpoint(2e-3), st1, t1=0.36, save_every=10)
+        amp = np.abs(sol["position"][:, :, 1:]).max(axis=(1, 2))
+        t = sol["time"]
+        sel = t > 0.1  # amplitude ≤ 1e-8 e^{35·0.36} ≈ 3e-3 L: still linear
+        g_sim = np.polyfit(t[sel], np.log(amp[sel]), 1)[0]
+        assert abs(g_sim / g_disc - 1) < 0.01, (g_sim, g_disc)
+
+
+def test_ring_with_flow_conserves_over_1e4_steps():
+    # closed ring with flow (constant flow area), perturbed: conservative. (Rings whose
+    # area depends on the strains drift in energy: docs/theory/discretisation.md §8.)
+    tube = Tube.create(bending_stiffness=1.0, shear_stiffness=200.0, mass_per_length=1.0,
+                       rotary_inertia=1e-2, fluid_density=0.5 / A0,
+                       area_law=ConstantArea(A0),
+                       natural_curvature=[0.0, 0.0, 2 * np.pi])
+    N = 12
+    s = tube_system(tube, 1.0, N, topology="ring")
+    ref = initial_state(s)
+    r = np.asarray(ref.config.r).copy()
+    phi = 2 * np.pi * np.arange(N) / N
+    r[:, 2] += 0.01 * np.sin(2 * phi)
+    v = np.zeros_like(r)
+    v[:, 0] = 0.05 * np.cos(3 * phi)
+    st = initial_state(s, position=r, velocity=v, flow_speed=1.0)
+    sol = simulate(s, ImplicitMidpoint(5e-3), st, t1=50.0, save_every=100)
+    assert sol.stats["newton_failures"] == 0 and len(sol["time"]) == 101
+    E = sol["energy_total"]
+    dE = np.abs(E - E[0]) / E[0]
+    assert dE.max() < 1e-3
+    assert abs(dE[50:].max() - dE[:50].max()) < 0.5 * dE.max()  # no drift
+    V = sol["fluid_volume"]
+    assert np.abs(V - V[0]).max() < 1e-13 * V[0]
+    assert sol["constraint_residual"].max() < 1e-15
+    for name in ("momentum_linear", "momentum_angular"):
+        P = sol[name]
+        assert np.abs(P - P[0]).max() < 1e-10 * (np.abs(P).max() + 1e-3), name
+
+
+def test_dynamic_cross_section_volume_flux_and_bernoulli():
+    # hose with a_Γ, a_κ ≠ 0 bent by a tip load with steady flow: steady pressure obeys
+    # Bernoulli p + ½ρU² = const (exactly, in the discrete steady state) and p = p_ext at the
+    # outlet; the flow speed varies along the bent tube because A does
+    rho = 1000.0
+    tube = Tube.create(bending_stiffness=1.0, shear_stiffness=1e4, mass_per_length=1.0,
+                       rotary_inertia=1e-3, fluid_density=rho,
+                       area_law=StrainArea(A0, a_stretch=-0.8, a_curvature=-0.1))
+    s = tube_system(tube, 1.0, 16, left="clamped", right="free",
+                    inflow=Inflow.constant_speed(0.5), outlet_pressure=50.0,
+                    loads=[point_force(-1, [0.0, 0.0, -2.0])])
+    eq = equilibrium(s, steps=3)
+    from flexitube.dynamics import frame_numpy
+
+    f = frame_numpy(s, eq.state)
+    p, U = f["pressure"], f["flow_speed"]
+    H = p + 0.5 * rho * U**2
+    assert np.ptp(U) > 1e-3 * U.mean()
+    assert np.abs(H - H[-1]).max() < 1e-9 * abs(H).max()
+    assert abs(p[-1] - 50.0) < 1e-8 * 50.0 + 1e-9 * 0.5 * rho * U[-1] ** 2
+    assert np.allclose(f["volume_flux"], f["volume_flux"][0], rtol=1e-12)
+    # release the load: unsteady flow, volume and continuity hold exactly at every step
+    s2 = s.replace(loads=(point_force(-1, [0.0, 0.0, 0.0]),))
+    dt = 2e-3
+    sol = simulate(s2, ImplicitMidpoint(dt), eq.state, t1=0.1, save_every=1)
+    assert sol["constraint_residual"].max() < 1e-11 * A0 / 16  # Newton tol × A0Δs
+    # element volumes from the saved geometry (A|Γ|Δs): discrete continuity
+    # Φ_{e+1} − Φ_e = −V̇_e, checked with central differences (O(Δt²))
+    G = sol["strain_Gamma"]
+    V = sol["area"] * np.linalg.norm(G, axis=-1) / 16
+    Vdot = (V[2:] - V[:-2]) / (2 * dt)
+    Phi = sol["volume_flux"][1:-1]
+    lhs = Phi[:, 1:] - Phi[:, :-1]
+    assert np.abs(lhs + Vdot).max() < 2e-2 * np.abs(Vdot).max()
+    assert np.abs(lhs).max() > 1e-3 * abs(Phi).max()  # the flux does vary along the tube
+
+
+@pytest.mark.parametrize("kind", ["open-flow-curvature", "ring-flow"])
+def test_banded_jacobian_matches_dense(kind):
+    import jax
+
+    from flexitube._jax import jnp
+    from flexitube.dynamics import banded
+    from flexitube.dynamics.layout import blocks, make_layout, unblocks
+
+    law = StrainArea(A0, a_stretch=-0.5, a_curvature=-0.1)
+    tube = Tube.create(bending_stiffness=1.0, shear_stiffness=100.0, mass_per_length=1.0,
+                       rotary_inertia=1e-2, fluid_density=100.0, area_law=law)
+    if kind == "ring-flow":
+        s = tube_system(tube, 1.0, 6, topology="ring")
+    else:
+        s = tube_system(tube, 1.0, 7, left="clamped", right="free",
+                        inflow=Inflow.constant_speed(1.0))
+    lay = make_layout(s)
+    st = initial_state(s)
+    integ = ImplicitMidpoint(1e-2)
+    # the step residual as a function of X, captured from the integrator
+    captured = {}
+    import flexitube.dynamics.implicit as im
+
+    orig = im.newton
+
+    def spy(F, X0, lay_, cyclic, **kw):
+        captured["F"] = F
+        captured["X0"] = X0
+        return orig(F, X0, lay_, cyclic, **kw)
+
+    im.newton = spy
+    try:
+        integ.step(s, st)
+    finally:
+        im.newton = orig
+    F, X0 = captured["F"], captured["X0"] + 1e-3
+    fb = lambda Xb: blocks(lay, F(unblocks(lay, Xb))[0])  # noqa: E731
+    lo, d, up = banded.jacobian_blocks(fb, blocks(lay, X0), s.cyclic)
+    n, B = lo.shape[0], lo.shape[1]
+    J = np.asarray(jax.jacfwd(lambda x: fb(x.reshape(n, B)).ravel())(blocks(lay, X0).ravel()))
+    Jb = np.zeros_like(J)
+    for k in range(n):
+        Jb[k * B:(k + 1) * B, k * B:(k + 1) * B] = d[k]
+        for off, blk in ((-1, lo), (1, up)):
+            kk = k + off
+            if s.cyclic or 0 <= kk < n:
+                kk %= n
+                Jb[k * B:(k + 1) * B, kk * B:(kk + 1) * B] += np.asarray(blk[k])
+    assert np.abs(Jb - J).max() < 1e-10 * np.abs(J).max()
+    x = banded.solve(banded.factor(lo, d, up, s.cyclic), jnp.ones((n, B)))
+    assert np.abs(J @ np.asarray(x).ravel() - 1).max() < 1e-8
