@@ -4,7 +4,7 @@
 
 Results go to ``results/gallery/<name>/`` (not committed); pictures (PNG, a small GIF) and
 ``docs/gallery/index.md`` are written into ``docs/gallery/``. A run is reused when its results
-file holds the same case text and completed (``--force`` reruns). ``--fast`` uses at most 16
+file completed with the same case, title and description aside (``--force`` reruns). ``--fast`` uses at most 16
 elements and 2 s of simulated time: a preview, not the gallery to commit.
 """
 
@@ -47,8 +47,15 @@ def run_example(path: Path, *, fast: bool, force: bool) -> dict:
     out = RESULTS / name
     reuse = False
     if (out / "results.nc").exists() and not force:
+        from flexitube.case import Case
+
         old = load(out)
-        reuse = old.attrs.get("status") == "completed" and old.attrs.get("case_toml") == case.text
+        # the same physics and numerics (the title and description may have been reworded)
+        def physics(c):
+            return {k: v for k, v in c.to_dict().items() if k not in ("title", "description")}
+
+        same = physics(Case.from_string(old.attrs.get("case_toml", ""))) == physics(case)
+        reuse = old.attrs.get("status") == "completed" and same
     if not reuse:
         print(f"running {name} …", flush=True)
         run_case(case, out)

@@ -13,8 +13,8 @@ title = "Garden hose fluttering (demo)"
 description = \"\"\"
 A 1 m rubber hose clamped at the tap, with water flowing out of its free end faster than
 the critical flow speed of the clamped–free pipe (Païdoussis: u_cr ≈ 9.3 at β ≈ 0.5, here
-about 4.3 m/s). A 1 mm bend is amplified into flutter that saturates in a limit cycle.
-Gravity is off (a hose lying on a frictionless table).
+about 4.3 m/s). A 1 mm bend is amplified into flutter that saturates in a limit cycle
+(about 2.3 Hz, 0.27 m). Gravity is off (a hose lying on a frictionless table).
 \"\"\"
 
 [tube]

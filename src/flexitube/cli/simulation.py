@@ -176,7 +176,7 @@ def check(
 
 
 def _modes_json(result) -> str:
-    return json.dumps(result.to_dict(), indent=2, allow_nan=True)
+    return json.dumps(result.to_dict(), indent=2, allow_nan=True, ensure_ascii=False)
 
 
 def modes(
@@ -244,7 +244,7 @@ def critical(
     enable_compilation_cache()
     result = critical_value(c, key, low=low, high=high)
     if as_json:
-        typer.echo(json.dumps(result.to_dict(), indent=2, allow_nan=True))
+        typer.echo(json.dumps(result.to_dict(), indent=2, allow_nan=True, ensure_ascii=False))
         return
     typer.echo(result.message)
 
