@@ -21,6 +21,7 @@ exclude_docs: |
   gallery/*.toml
 markdown_extensions:
   - admonition
+  - attr_list
   - tables
   - toc:
       permalink: true

@@ -4,8 +4,9 @@
 
 Results go to ``results/gallery/<name>/`` (not committed); pictures (PNG, a small GIF) and
 ``docs/gallery/index.md`` are written into ``docs/gallery/``. A run is reused when its results
-file completed with the same case, title and description aside (``--force`` reruns). ``--fast`` uses at most 16
-elements and 2 s of simulated time: a preview, not the gallery to commit.
+file completed with the same case, title and description aside (``--force`` reruns).
+``--fast`` uses at most 16 elements and 2 s of simulated time: a preview, not the gallery to
+commit.
 """
 
 from __future__ import annotations
@@ -17,6 +18,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 GALLERY = ROOT / "docs" / "gallery"
 RESULTS = ROOT / "results" / "gallery"
+
+#: the order of the page: the garden hose first
+ORDER = ("garden_hose_flutter", "collapsing_hose", "hanging_hose", "pinned_pipe_divergence",
+         "steel_pipe", "ring_with_flow", "travelling_wave")
 
 #: the second figure that tells each story best (the first is always the snapshots)
 SECOND_FIGURE = {"travelling_wave": "spacetime", "ring_with_flow": "energy"}
@@ -64,7 +69,9 @@ def run_example(path: Path, *, fast: bool, force: bool) -> dict:
     pics = {
         "snapshots": save_figure(ds, GALLERY / f"{name}_snapshots.png", "snapshots", dpi=80),
         second: save_figure(ds, GALLERY / f"{name}_{second}.png", second, dpi=80),
-        "animation": animate(ds, GALLERY / f"{name}.gif", max_frames=60, fps=12, dpi=60),
+        # the last two seconds in real time: what the motion has become
+        "animation": animate(ds, GALLERY / f"{name}.gif", fps=20, max_frames=60, dpi=60,
+                             start=float(ds["time"].values[-1]) - 2.0),
     }
     return {"name": name, "case": case, "summary": ds.attrs.get("summary", ""),
             "pictures": pics, "states": ds.sizes["time"]}
@@ -98,7 +105,9 @@ def main(argv=None) -> int:
     parser.add_argument("--only", nargs="*", help="example names (default: all)")
     args = parser.parse_args(argv)
     GALLERY.mkdir(parents=True, exist_ok=True)
-    paths = sorted((ROOT / "examples").glob("*.toml"))
+    order = {name: i for i, name in enumerate(ORDER)}
+    paths = sorted((ROOT / "examples").glob("*.toml"),
+                   key=lambda p: (order.get(p.stem, len(order)), p.stem))
     if args.only:
         paths = [p for p in paths if p.stem in args.only]
     entries = [run_example(p, fast=args.fast, force=args.force) for p in paths]

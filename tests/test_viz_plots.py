@@ -72,6 +72,11 @@ def test_gif_and_mp4(results, tmp_path):
     assert sum(1 for _ in reader) == 12
     with pytest.raises(ParameterError, match=r"^--out: must end in .gif or .mp4"):
         animate(ds, tmp_path / "a.avi")
+    part = animate(ds, tmp_path / "part.gif", fps=10, start=2.0)  # the last second
+    with Image.open(part) as im:
+        assert im.n_frames == 11
+    with pytest.raises(ParameterError, match="^--start: no saved state"):
+        animate(ds, tmp_path / "none.gif", start=99.0)
     np.testing.assert_array_equal(frame_indices(10, 4), [0, 3, 6, 9])
     t = np.arange(0.0, 2.0001, 0.01)  # 2 s saved every 10 ms
     idx, speed = playback_indices(t, 25, 300)  # real time: every 40 ms

@@ -67,6 +67,8 @@ def animate(
     frames: Annotated[
         int, typer.Option(min=2, max=5000, help="Most frames (real time if enough, else faster).")
     ] = 300,
+    start: Annotated[float | None, typer.Option(help="Start at this time (s).")] = None,
+    end: Annotated[float | None, typer.Option(help="End at this time (s).")] = None,
 ) -> None:
     """Animate a run (side view in the plane of motion) as a GIF or MP4."""
     from flexitube.io.netcdf import load
@@ -76,7 +78,7 @@ def animate(
     if target.suffix.lower() not in (".gif", ".mp4"):
         raise ParameterError("--out", "must end in .gif or .mp4", str(target))
     ds = load(results)
-    _echo_written(make(ds, target, fps=fps, max_frames=frames))
+    _echo_written(make(ds, target, fps=fps, max_frames=frames, start=start, end=end))
 
 
 def view(

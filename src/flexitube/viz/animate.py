@@ -47,12 +47,14 @@ def playback_indices(t, fps: int, max_frames: int) -> tuple[np.ndarray, float]:
     return idx, span / max((len(idx) - 1) / fps, 1e-300)
 
 
-def animate(ds, out, *, fps: int = 20, max_frames: int = 300, dpi: int = 80) -> Path:
+def animate(ds, out, *, fps: int = 20, max_frames: int = 300, dpi: int = 80,
+            start: float | None = None, end: float | None = None) -> Path:
     """Write an animation of the results Dataset ``ds`` to ``out`` (.gif or .mp4); returns it.
 
     ``fps`` frames per second of the file. The run plays in real time when at most
     ``max_frames`` frames suffice, else faster (the title shows the speed-up; see
-    :func:`playback_indices`). Frames are rendered
+    :func:`playback_indices`). ``start``/``end`` (s) restrict it to part of the run (e.g. the
+    last seconds of a limit cycle); the axes still fit the whole motion. Frames are rendered
     by blitting the moving tube onto a pre-rendered background (a few ms per frame) and
     encoded with Pillow (GIF, fixed adaptive palette) or ffmpeg (MP4, H.264, yuv420p).
     """
@@ -69,24 +71,36 @@ def animate(ds, out, *, fps: int = 20, max_frames: int = 300, dpi: int = 80) -> 
     basis = view_basis(ds)
     p = project(ds, basis)
     t = ds["time"].values
-    idx, speed = playback_indices(t, fps, max_frames)
+    window = np.ones(len(t), bool)
+    if start is not None:
+        window &= t >= start
+    if end is not None:
+        window &= t <= end
+    if not window.any():
+        raise ParameterError("--start", f"no saved state in [{start}, {end}] s; the run spans "
+                             f"[{t[0]:g}, {t[-1]:g}] s")
+    offset = int(np.argmax(window))
+    sub, speed = playback_indices(t[window], fps, max_frames)
+    idx = sub + offset
     finite = np.isfinite(p[idx]).all(axis=(1, 2))
     idx = idx[finite] if finite.any() else idx[:1]
     closed = ds.attrs.get("topology") == "ring"
     x, y = p[idx, :, 0], p[idx, :, 1]
-    pad = 0.05 * max(np.ptp(x), np.ptp(y), 1e-9)
+    every = np.isfinite(p).all(axis=(1, 2))
+    xa, ya = p[every, :, 0], p[every, :, 1]
+    pad = 0.05 * max(np.ptp(xa), np.ptp(ya), 1e-9)
     # 512 × 320 px at 80 dpi: multiples of 16, as H.264 wants; a fixed layout (fast)
     fig = Figure(figsize=(6.4, 4.0), dpi=dpi)
     fig.subplots_adjust(left=0.12, right=0.97, bottom=0.13, top=0.86)
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    ax.set_xlim(x.min() - pad, x.max() + pad)
-    ax.set_ylim(y.min() - pad, y.max() + pad)
+    ax.set_xlim(xa.min() - pad, xa.max() + pad)
+    ax.set_ylim(ya.min() - pad, ya.max() + pad)
     ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("axis (m)")
     ax.set_ylabel("motion (m)")
     ax.grid(alpha=0.3)
-    ax.plot(x[0], y[0], color="0.7", lw=1, ls="--")  # the initial shape, for reference
+    ax.plot(p[0, :, 0], p[0, :, 1], color="0.7", lw=1, ls="--")  # the initial shape
     title = str(ds.attrs.get("title") or ds.attrs.get("case_name") or "")
     summary = str(ds.attrs.get("summary", ""))
     canvas.draw()
