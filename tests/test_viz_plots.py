@@ -19,7 +19,15 @@ from flexitube.case.runner import run_case
 from flexitube.errors import ParameterError
 from flexitube.io.netcdf import load
 from flexitube.viz.animate import animate, frame_indices, playback_indices
-from flexitube.viz.plots import KINDS, figure, plot_snapshots, project, save_figure, view_basis
+from flexitube.viz.plots import (
+    KINDS,
+    figure,
+    plot_snapshots,
+    project,
+    save_figure,
+    snapshot_times,
+    view_basis,
+)
 from flexitube.viz.viewer import TUBE_RGB, viewer_data, write_viewer
 
 
@@ -51,8 +59,13 @@ def test_snapshot_lines_are_the_projected_positions(results):
     ax = plot_snapshots(ds, count=4)
     p = project(ds)
     lines = ax.get_lines()
-    assert len(lines) == 4
-    np.testing.assert_allclose(lines[-1].get_ydata(), p[-1, :, 1])
+    # a limit cycle: four snapshots over its last period (0.4 s at 2.5 Hz), after the start
+    assert len(lines) == 5 and lines[0].get_linestyle() == "--"
+    np.testing.assert_allclose(lines[0].get_ydata(), p[0, :, 1])
+    t = ds["time"].values
+    idx = snapshot_times(ds, 4)
+    assert t[-1] - t[idx[0]] <= 0.4 + 1e-9 and len(idx) == 4
+    np.testing.assert_allclose(lines[-1].get_ydata(), p[idx[-1], :, 1])
     with pytest.raises(ParameterError, match="^--what: must be one of"):
         figure(ds, "pressure")
 
