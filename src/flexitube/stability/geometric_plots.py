@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 
 from flexitube.stability.dispersion import Dispersion
 
-__all__ = ["dispersion_plot", "threshold_plot"]
+__all__ = ["dispersion_plot", "mode_shapes_plot", "threshold_plot"]
 
 
 def _save(fig: Figure, path, dpi: int) -> Figure:
@@ -84,5 +84,34 @@ def threshold_plot(x, curves: dict[str, np.ndarray], *, xlabel: str, ylabel="u_c
     ax.legend(fontsize=8)
     if title:
         ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path, dpi)
+
+
+def mode_shapes_plot(spectrum, *, count: int = 3, field: int = 0, path=None,
+                     dpi: int = 120) -> Figure:
+    """Mode shapes of a :class:`flexitube.stability.geometric.FiniteSpectrum` (computed with
+    ``modes=True``): |φ| and Re φ of field ``field`` (0: displacement, 1: rotation for a
+    transverse block) for the ``count`` lowest modes with Re ω ≥ 0, against s (m).
+    """
+    from flexitube.stability import chebyshev
+
+    if spectrum.modes is None:
+        raise ValueError("spectrum: compute it with modes=True")
+    keep = [j for j in range(len(spectrum.omega)) if spectrum.omega[j].real >= 0][:count]
+    s_fine = np.linspace(0.0, spectrum.s[-1], 200)
+    fig = Figure(figsize=(6.4, 4.2))
+    ax = fig.subplots()
+    for n, j in enumerate(keep):
+        phi = spectrum.modes[field, :, j]
+        phi = phi / phi[np.argmax(np.abs(phi))]
+        fine = chebyshev.interpolate(phi, s_fine / spectrum.s[-1])
+        w = spectrum.omega[j]
+        ax.plot(s_fine, fine.real, f"C{n}-", label=f"ω = {w.real:.4g} {w.imag:+.3g}i")
+        ax.plot(s_fine, np.abs(fine), f"C{n}:", lw=0.8)
+    ax.set_xlabel("s")
+    ax.set_ylabel(f"{spectrum.fields[field]}  (Re, and |·| dotted)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
     fig.tight_layout()
     return _save(fig, path, dpi)

@@ -30,19 +30,37 @@ def _save(fig: Figure, path, dpi: int) -> Figure:
     return fig
 
 
-def track_modes(pipe: ClassicalPipe, u_values, count: int = 4, n: int | None = None):
+def _spectrum_of(pipe, u_values, n):
+    """The ω(u) callable of a ClassicalPipe, or ``pipe`` itself if it is already one."""
+    if callable(pipe) and not isinstance(pipe, ClassicalPipe):
+        return pipe
+    return ClassicalModel(pipe, n, u_max=float(np.max(u_values)) if u_values.size else 1.0).omega
+
+
+def _title(pipe) -> str:
+    if isinstance(pipe, ClassicalPipe):
+        return f"{pipe.bc}, β = {pipe.beta:g}"
+    return getattr(pipe, "title", "")
+
+
+def track_modes(pipe, u_values, count: int = 4, n: int | None = None):
     """ω_j(u) of the ``count`` lowest modes (Re ω ≥ 0), followed by nearest-neighbour matching.
+
+    ``pipe`` is a :class:`ClassicalPipe` or any ``spectrum(u) -> ω`` callable of the
+    :mod:`.critical` contract (e.g. the geometric model's
+    :func:`flexitube.stability.geometric.dimensionless_spectrum_function`); the same holds for
+    :func:`argand` and :func:`omega_curves`.
 
     Returns a complex array (len(u_values), count).  Dimensionless.  Branches are matched from
     one u to the next by the smallest |Δω| (the u step should be small against the spacing of
     the modes).
     """
     u_values = np.asarray(u_values, dtype=float)
-    model = ClassicalModel(pipe, n, u_max=float(np.max(u_values)) if u_values.size else 1.0)
+    spectrum = _spectrum_of(pipe, u_values, n)
     out = np.full((u_values.size, count), np.nan + 0j)
     prev = None
     for i, u in enumerate(u_values):
-        w = model.omega(u)
+        w = np.asarray(spectrum(u))
         w = w[w.real >= -1e-9 * np.maximum(1.0, np.abs(w))]
         w = w[np.argsort(np.abs(w))]
         if prev is None:
@@ -60,7 +78,7 @@ def track_modes(pipe: ClassicalPipe, u_values, count: int = 4, n: int | None = N
     return out
 
 
-def argand(pipe: ClassicalPipe, u_values, *, count: int = 4, n: int | None = None,
+def argand(pipe, u_values, *, count: int = 4, n: int | None = None,
            path=None, dpi: int = 120) -> Figure:
     """Argand diagram: Im ω against Re ω of the lowest ``count`` modes for u in ``u_values``.
 
@@ -78,11 +96,11 @@ def argand(pipe: ClassicalPipe, u_values, *, count: int = 4, n: int | None = Non
     ax.axhline(0.0, color="k", ls="--", lw=0.8)
     ax.set_xlabel("Re ω")
     ax.set_ylabel("Im ω   (stable > 0)")
-    ax.set_title(f"{pipe.bc}, β = {pipe.beta:g}")
+    ax.set_title(_title(pipe))
     return _save(fig, path, dpi)
 
 
-def omega_curves(pipe: ClassicalPipe, u_values, *, count: int = 4, n: int | None = None,
+def omega_curves(pipe, u_values, *, count: int = 4, n: int | None = None,
                  path=None, dpi: int = 120) -> Figure:
     """Re ω(u) (top) and Im ω(u) (bottom) of the lowest ``count`` modes."""
     u_values = np.asarray(u_values, dtype=float)
@@ -97,7 +115,7 @@ def omega_curves(pipe: ClassicalPipe, u_values, *, count: int = 4, n: int | None
     ax2.set_ylabel("Im ω   (stable > 0)")
     ax2.set_xlabel("u")
     ax1.legend(fontsize=8)
-    ax1.set_title(f"{pipe.bc}, β = {pipe.beta:g}")
+    ax1.set_title(_title(pipe))
     return _save(fig, path, dpi)
 
 
