@@ -1,5 +1,5 @@
 """The adapter case → simulator: placement, perturbation shapes, wave speed, system mapping,
-and one small end-to-end run through ``flexitube run`` (laboratory frame, summary, files)."""
+and the steady case of the linear analysis."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ from flexitube.case.build import (
     _qmul,
     _rotation_between,
     _shape,
+    steady,
     system,
     wave_speed,
 )
@@ -118,3 +119,13 @@ def test_system_mapping():
     assert load.index == 5 and load.kind == "force"
     np.testing.assert_allclose(np.asarray(load.value), [1.0, 0, 0], atol=1e-12)
     assert moment.kind == "moment" and not np.any(np.asarray(moment.value))
+
+
+def test_steady_case_for_the_linear_analysis():
+    case = Case.from_dict({"fluid": {"speed": [[0.0, 0.0], [1.0, 4.0]], "ramp_time": 0.5},
+                           "loads": {"point": [{"force": [0, 1.0, 0], "start": 0.1,
+                                                "stop": 0.2, "ramp_time": 0.05}]}})
+    s = steady(case)
+    assert s.fluid.speed == 4.0 and s.fluid.ramp_time == 0.0
+    p = s.loads.point[0]
+    assert (p.start, p.ramp_time, p.stop) == (0.0, 0.0, math.inf) and p.force == (0, 1.0, 0)

@@ -408,7 +408,7 @@ class ModesResult:
 
     ``modes``: list of dicts with ``eigenvalue`` [Re, Im] (1/s), ``frequency_hz``,
     ``growth_rate`` (1/s, > 0 unstable), ``damping_ratio`` (−Re λ/|λ|), ``kind``
-    ("oscillatory" or "static"), sorted by frequency; ``stable``; ``verdict`` (one line).
+    ("oscillatory" or "static"), least stable first; ``stable``; ``verdict`` (one line).
     """
 
     case: str
@@ -421,6 +421,22 @@ class ModesResult:
         return dataclasses.asdict(self)
 
 
+def steady(case: Case) -> Case:
+    """The case as the linear analysis sees it: the inflow at its final value, constant (no
+    ramp, no time table), point loads on from t = 0 with no ramp and no stop (the time
+    windows of the loads belong to time simulations), straight initial shape."""
+    data = case.to_dict()
+    fluid = data.get("fluid", {})
+    fluid["ramp_time"] = 0.0
+    for key in ("speed", "flux"):
+        if isinstance(fluid.get(key), list):
+            fluid[key] = float(fluid[key][-1][1])
+    for load in data.get("loads", {}).get("point", []):
+        load.update(start=0.0, ramp_time=0.0, stop=math.inf)
+    data.setdefault("initial", {})["shape"] = "straight"
+    return Case.from_dict(data, path=case.path)
+
+
 def _equilibrium(sys):
     from flexitube.dynamics.equilibrium import equilibrium
 
@@ -431,16 +447,20 @@ def _equilibrium(sys):
 
 
 def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
-    """The ``count`` (default ``modes.count``) lowest-frequency modes of ``case`` about its
-    static equilibrium (discrete linearisation, flexitube.dynamics.linearise)."""
+    """The ``count`` (default ``modes.count``) least stable modes of ``case`` about its
+    static equilibrium (discrete linearisation, flexitube.dynamics.linearise), with the
+    inflow and loads at their final, steady values (:func:`steady`)."""
     from flexitube.dynamics.linearise import linearise, modes
 
-    sys = system(case)
+    sys = system(steady(case))
     eq = _equilibrium(sys)
     md = modes(linearise(sys, eq.state))
     lam = np.asarray(md.lam)
+    # least stable first (largest growth rate, round-off counted as 0), then by frequency
+    growth = np.where(np.abs(lam.real) > 1e-8 * np.maximum(1.0, np.abs(lam)), lam.real, 0.0)
+    order = np.lexsort((np.abs(lam.imag), -growth))
     rows = []
-    for value in lam[: count or case.modes.count]:
+    for value in lam[order][: count or case.modes.count]:
         mag = abs(value)
         static = abs(value.imag) <= 1e-8 * max(1.0, mag)
         rows.append({
@@ -531,9 +551,7 @@ def critical_value(case: Case, key: str | None = None, *, low: float | None = No
     hi = high if high is not None else case.critical.high
     if hi is not None and hi == lo:
         raise ParameterError("--high", f"must differ from the lower end ({lo:g})", hi)
-    fixed = case.with_value("initial.shape", "straight")
-    if key == "fluid.speed" and fixed.fluid.ramp_time:
-        fixed = fixed.with_value("fluid.ramp_time", 0.0)
+    fixed = steady(case)
     cache: dict[float, tuple[float, float]] = {}
 
     def growth(x):
@@ -578,10 +596,11 @@ def critical_value(case: Case, key: str | None = None, *, low: float | None = No
         message_tail = ""
     step = 1e-3 * max(abs(b - (a if a is not None else lo)), 1e-12)
     beyond = xc + (step if b > (a if a is not None else lo) else -step)
+    # just past the threshold the mode that lost stability is the one that grows (at the
+    # threshold itself, undamped modes tie with it at Re λ ≈ 0)
     _, w = growth(beyond)
-    _, w_at = growth(xc)
-    kind = "divergence" if w < 1e-6 * max(1.0, w_at) + 1e-9 else "flutter"
-    freq = w_at / (2 * np.pi) if kind == "flutter" else 0.0
+    kind = "divergence" if w < 1e-6 else "flutter"
+    freq = w / (2 * np.pi) if kind == "flutter" else 0.0
     groups = {}
     if key == "fluid.speed":
         g = fixed.with_value(key, xc).dimensionless()
