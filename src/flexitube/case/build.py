@@ -367,7 +367,10 @@ def engine(case: Case) -> Engine:
     dt = float(integ.dt)
     save_every = _save_every(case, dt)
     ref = place.origin + np.asarray(reference_config(sys).r) @ place.R.T
-    static = {"s_node": np.asarray(sys.s_node()), "s_element": np.asarray(sys.s_element()),
+    s_node = np.asarray(sys.s_node())
+    static = {"s_node": s_node, "s_element": np.asarray(sys.s_element()),
+              # joints: every node of a ring or periodic tube, the interior nodes otherwise
+              "s_joint": s_node if sys.cyclic else s_node[1:-1],
               "reference_position": ref}
 
     # Every chunk of the same size reuses one compiled loop; a shorter last chunk would be

@@ -193,9 +193,13 @@ class ResultsWriter:
                     if dim == "joint":  # joints known only from the data (e.g. no s_joint)
                         s = self._static.get("s_joint")
                         if s is None or len(s) != size:
-                            s_e = self._static["s_element"]
-                            s = 0.5 * (s_e[:-1] + s_e[1:]) if size == len(s_e) - 1 else (
-                                np.arange(size, dtype=float))
+                            s_n = self._static["s_node"]
+                            if size == len(s_n) - 2:  # open tube: the interior nodes
+                                s = s_n[1:-1]
+                            elif size == len(s_n):  # ring, periodic: every node
+                                s = s_n
+                            else:
+                                s = np.arange(size, dtype=float)
                         self._static["s_joint"] = np.asarray(s, dtype=float)
                         self._add_static(ds, "joint", "s_joint")
                     else:
