@@ -140,3 +140,11 @@ def test_viewer_renders_the_tube_in_headless_chromium(results, tmp_path):
     assert last.sum() > 500 and first.sum() > 500  # the tube was drawn
     # frame 0 is straight, the last frame is bent: the drawn tube differs
     assert (last ^ first).sum() > 100
+
+
+def test_mp4_without_ffmpeg_is_a_clear_error(results, tmp_path, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # as if not installed
+    with pytest.raises(ParameterError, match="^--out: MP4 needs ffmpeg: pip install"):
+        animate(load(results), tmp_path / "a.mp4")
