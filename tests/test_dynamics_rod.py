@@ -182,3 +182,36 @@ def test_time_convergence_order_two():
     errs = [np.linalg.norm(tip(0.5 / n) - ref) for n in (64, 128, 256)]
     slope = np.polyfit(np.log([1, 0.5, 0.25]), np.log(errs), 1)[0]
     assert abs(slope - ImplicitMidpoint.order) < 0.2, (slope, errs)
+
+
+def test_explicit_verlet_order_stability_and_conservation():
+    from flexitube.dynamics import ExplicitVerlet
+
+    tube = Tube.create(bending_stiffness=1.0, shear_stiffness=1e2, mass_per_length=1.0,
+                       rotary_inertia=1e-2)
+    s = tube_system(tube, 1.0, 8, left="clamped", right="free", gravity=[0.0, 0.0, -9.81],
+                    lumped_mass=True)
+    st = initial_state(s)
+    dts = ExplicitVerlet.stable_time_step(s, st)
+    assert 1e-4 < dts < 1e-1
+
+    def run(dt, t1=0.5):
+        sol = simulate(s, ExplicitVerlet(dt), st, t1=t1, save_every=int(round(t1 / dt)))
+        return sol
+
+    # convergence order 2 (tip position at t = 0.5 against Δt/16)
+    n0 = int(np.ceil(0.5 / (0.5 * dts)))
+    ref = run(0.5 / (16 * n0))["position"][-1, -1]
+    errs = [np.linalg.norm(run(0.5 / (k * n0))["position"][-1, -1] - ref) for k in (1, 2, 4)]
+    slope = np.polyfit(np.log([1, 0.5, 0.25]), np.log(errs), 1)[0]
+    assert abs(slope - ExplicitVerlet.order) < 0.2, (slope, errs)
+    # the same discrete Lagrangian as the implicit scheme: trajectories agree to O(Δt²)
+    imp = simulate(s, ImplicitMidpoint(0.5 / (4 * n0)), st, t1=0.5, save_every=4 * n0)
+    assert np.linalg.norm(imp["position"][-1, -1] - ref) < 10 * errs[-1] + 1e-9
+    # energy bounded at 0.9 of the reported stable step over many steps, no drift
+    sol = simulate(s, ExplicitVerlet(0.9 * dts), st, t1=2000 * 0.9 * dts, save_every=100)
+    E = sol["energy_total"]
+    scale = np.abs(sol["energy_gravity"]).max()
+    assert np.abs(E - E[0]).max() < 0.05 * scale
+    with pytest.raises(ValueError):
+        ExplicitVerlet.check(tube_system(tube, 1.0, 8))  # consistent mass refused

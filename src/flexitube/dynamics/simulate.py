@@ -107,6 +107,8 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
     ``state0.t`` to ``t1`` (s), one frame every ``save_every`` steps (the first frame is the
     initial state). The generator's return value (``StopIteration.value``) is the final
     :class:`State` at t1 and the run statistics."""
+    if hasattr(integrator, "check"):
+        integrator.check(system)
     dt = float(integrator.dt)
     t0 = float(state0.t)
     n_steps = int(round((float(t1) - t0) / dt))
