@@ -83,9 +83,12 @@ def test_ring_with_flow_conserves_over_1e4_steps():
     V = sol["fluid_volume"]
     assert np.abs(V - V[0]).max() < 1e-13 * V[0]
     assert sol["constraint_residual"].max() < 1e-11 * A0 / N  # Newton tolerance × A0 Δs
+    # discrete Noether momenta: exact up to the Newton tolerance accumulated over 1e4 steps;
+    # scale = momentum of the circulating fluid ρ A0 U L (the net momenta are ~0 here)
+    pscale = 0.5 * 1.0 * 1.0
     for name in ("momentum_linear", "momentum_angular"):
         P = sol[name]
-        assert np.abs(P - P[0]).max() < 1e-10 * (np.abs(P).max() + 1e-3), name
+        assert np.abs(P - P[0]).max() < 1e-9 * pscale, name
 
 
 def test_dynamic_cross_section_volume_flux_and_bernoulli():
