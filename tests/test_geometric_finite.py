@@ -29,7 +29,8 @@ def test_pinned_pinned_at_rest_has_the_sine_modes_of_the_dispersion_relation():
     stretch, pressure and cross-section law."""
     tube = dimensionless_tube(0.3, **SOFT)
     base = BaseState(flow_speed=0.0, pressure=0.2, tension=0.3)
-    w = FiniteTube(tube, 1.0, "pinned-pinned", resolution=40).physical_omega(base)
+    w = FiniteTube(tube, 1.0, "pinned-pinned", resolution=40,
+                   blocks=["transverse"]).physical_omega(base)
     w_t = np.sort(np.abs(w[np.abs(w) < 60]))
     ref = np.sort(np.concatenate([
         np.abs(D.dispersion(tube, base, [n * math.pi]).omega[0]) for n in (1, 2, 3)]))

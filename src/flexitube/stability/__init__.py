@@ -17,7 +17,8 @@ Geometric model (SI; docs/theory/geometric.md), linearised by autodiff of the mo
 Lagrangian density:
 
 * :mod:`.linearisation` -- base state (:class:`BaseState`) and the linear operator;
-* :mod:`.dispersion` -- infinite tube: branches ω(k), unstable bands, characteristic speeds,
+* :mod:`.dispersion` -- infinite tube: branches ω(k) (``dispersion.dispersion``, not
+  re-exported so that the module name stays free), unstable bands, characteristic speeds,
   well-posedness thresholds, the classical closed form;
 * :mod:`.geometric` -- finite tube (:class:`FiniteTube`), spectra, mode shapes and stability
   maps in SI (:func:`geometric_stability`) or Païdoussis groups (:func:`dimensionless_stability`);
@@ -35,7 +36,6 @@ from flexitube.stability.critical import Crossing, StabilityMap, stability_map
 from flexitube.stability.dispersion import (
     Dispersion,
     characteristic_speeds,
-    dispersion,
     unstable_bands,
     well_posedness_threshold,
 )
@@ -59,7 +59,6 @@ __all__ = [
     "dimensionless_base",
     "dimensionless_stability",
     "dimensionless_tube",
-    "dispersion",
     "finite_spectrum",
     "geometric_stability",
     "unstable_bands",
