@@ -6,9 +6,10 @@ to 3-D)::
 
     φ = (r₁, r₂, r₃, ϑ₁, ϑ₂, ϑ₃, ψ, μ)
 
-r the centre line (m), ϑ the rotation vector of the frame, Λ = exp(ϑ̂), ψ the back-to-labels
+r the centre line (m), ϑ the rotation vector of the frame, Λ = exp(ϑ̂) (to the second order
+that the expansion needs), ψ the back-to-labels
 map of the fluid (m; u = −ψ_t/ψ_s, Q = Q̄ ψ_s) and μ the pressure multiplier (Pa, μ = −p).
-The body-frame strains follow exactly: Ω̂ = ΛᵀΛ_s, ω̂ = ΛᵀΛ_t, Γ = Λᵀr_s, γ = Λᵀr_t.
+The body-frame strains follow: Ω̂ = ΛᵀΛ_s, ω̂ = ΛᵀΛ_t, Γ = Λᵀr_s, γ = Λᵀr_t.
 
 Base state (docs/theory/geometric.md §1): r = (1 + ε₀) s E1, Λ = I, ψ = s − u₀ t, μ = −p₀,
 uniform; ε₀ = T/EA from the wall tension T. It solves the field equations of an infinite tube
@@ -41,7 +42,7 @@ from flexitube.model.lagrangian import (
     lagrangian_density,
     tube_volume_density,
 )
-from flexitube.model.rotations import expm_so3, vee
+from flexitube.model.rotations import hat, vee
 from flexitube.model.tube import Tube
 
 FIELDS = ("r1", "r2", "r3", "theta1", "theta2", "theta3", "psi", "mu")
@@ -85,8 +86,15 @@ def _base_fields(tube: Tube, base: BaseState):
 
 
 def _frame_strains(theta, theta_d):
-    """Body-frame rate (ΛᵀΛ')^∨ of Λ = exp(ϑ̂) along the derivative ϑ' (exact, by jvp)."""
-    Lam, dLam = jax.jvp(expm_so3, (theta,), (theta_d,))
+    """Λ(ϑ) and the body-frame rate (ΛᵀΛ')^∨ along the derivative ϑ'.
+
+    Λ = I + ϑ̂ + ½ϑ̂² equals exp(ϑ̂) up to O(|ϑ|³): only the second-order expansion of ℒ about
+    ϑ = 0 is ever taken, for which this is exact, and it keeps the autodiff graph (and the
+    compile time of the Hessian) far smaller than the Rodrigues formula.
+    """
+    K, Kd = hat(theta), hat(theta_d)
+    Lam = jnp.eye(3) + K + 0.5 * (K @ K)
+    dLam = Kd + 0.5 * (Kd @ K + K @ Kd)
     return Lam, vee(Lam.T @ dLam)
 
 
@@ -189,7 +197,7 @@ def _hessians(tube: Tube, phi, phi_s, phi_t, Qbar):
             phi_t + z[2 * N_FIELDS :],
         )
 
-    H = jax.hessian(dens)(jnp.zeros(3 * N_FIELDS))
+    H = jax.jacfwd(jax.jacfwd(dens))(jnp.zeros(3 * N_FIELDS))
 
     def bc(z):
         return spatial_force_and_moment(tube, phi + z[:N_FIELDS], phi_s + z[N_FIELDS:])
