@@ -94,7 +94,7 @@ def test_wave_speed_solves_the_dispersion_relation():
     fast = case.with_value("fluid.speed", 50.0).with_value("initial.wavenumber", 1)
     with pytest.raises(ParameterError, match="^initial.wavenumber: this wave is unstable"):
         wave_speed(fast)
-    assert wave_speed(case.with_value("initial.wave_speed", 3.0)) == 3.0
+    assert wave_speed(case.with_value("wave.speed", 3.0)) == 3.0
 
 
 def test_system_mapping():
@@ -119,6 +119,14 @@ def test_system_mapping():
     assert load.index == 5 and load.kind == "force"
     np.testing.assert_allclose(np.asarray(load.value), [1.0, 0, 0], atol=1e-12)
     assert moment.kind == "moment" and not np.any(np.asarray(moment.value))
+
+
+def test_steady_case_drops_the_wave_and_the_mode():
+    wave = Case.from_dict({"boundary": {"topology": "periodic"}, "initial": {"shape": "wave"},
+                           "wave": {"family": "general", "speed": 8.0}})
+    assert steady(wave).initial.shape == "straight" and steady(wave).wave.family == "linear"
+    mode = Case.from_dict({"initial": {"shape": "mode", "mode": 3, "perturbation": 0.01}})
+    assert steady(mode).initial.shape == "straight" and steady(mode).initial.mode == 1
 
 
 def test_steady_case_for_the_linear_analysis():

@@ -88,6 +88,58 @@ def error(data) -> str:
          "initial.normal: must not be parallel to initial.direction, got [2.0, 0.0, 0.0]"),
         ({"initial": {"shape": "wave"}},
          'initial.shape: "wave" needs boundary.topology = "periodic" or "ring", got \'wave\''),
+        # [wave]: exact travelling waves
+        ({"wave": {"family": "general"}},
+         'wave.family: only used with initial.shape = "wave", got \'general\''),
+        ({"initial": {"shape": "wave"}, "boundary": {"topology": "periodic"},
+          "wave": {"family": "elastic"}},
+         "wave.family: must be one of 'linear', 'elastica', 'quadrature', 'general', 'ring', "
+         "got 'elastic' (did you mean 'elastica'?)"),
+        ({"initial": {"shape": "wave"}, "boundary": {"topology": "periodic"},
+          "wave": {"famly": "general"}}, "wave.famly: unknown key; did you mean 'family'?"),
+        ({"initial": {"shape": "wave"}, "boundary": {"topology": "periodic"},
+          "wave": {"family": "ring"}},
+         'wave.family: "ring" needs boundary.topology = "ring", got \'ring\''),
+        ({"initial": {"shape": "wave"}, "boundary": {"topology": "ring"},
+          "wave": {"family": "general", "speed": 8.0}},
+         'wave.family: "general" needs boundary.topology = "periodic" (on a ring: "ring" or '
+         '"linear"), got \'general\''),
+        ({"initial": {"shape": "wave"}, "boundary": {"topology": "periodic"},
+          "wave": {"family": "general"}},
+         'wave.speed: required with wave.family = "general" (m/s)'),
+        ({"initial": {"shape": "wave"}, "boundary": {"topology": "periodic"},
+          "wave": {"family": "elastica", "speed": 1.0}},
+         'wave.amplitude: required with wave.family = "elastica" (rad)'),
+        ({"initial": {"shape": "wave"}, "boundary": {"topology": "periodic"},
+          "wave": {"family": "quadrature", "speed": 1.0, "amplitude": 3.5}},
+         "wave.amplitude: must be < 3.14159 rad, got 3.5"),
+        ({"initial": {"shape": "wave", "perturbation": 0.01},
+          "boundary": {"topology": "periodic"}, "wave": {"family": "general", "speed": 8.0}},
+         'initial.perturbation: not used with wave.family = "general" (the exact wave sets '
+         "the whole initial state; its amplitude is wave.amplitude, rad)"),
+        ({"initial": {"shape": "wave"}, "boundary": {"topology": "periodic"},
+          "wave": {"amplitude": 0.3}},
+         "wave.amplitude: only used with the exact families (elastica, quadrature, general, "
+         "ring); the linear wave's amplitude is initial.perturbation (m)"),
+        ({"initial": {"shape": "wave", "wavenumber": 3}, "boundary": {"topology": "ring"},
+          "wave": {"family": "ring"}},
+         'initial.wavenumber: not used with wave.family = "ring" (a uniform wave: a circle)'),
+        # initial.shape = "mode"
+        ({"initial": {"mode": 2}}, 'initial.mode: only used with initial.shape = "mode", got 2'),
+        ({"initial": {"shape": "mode"}},
+         'initial.perturbation: must be > 0 with initial.shape = "mode" (the largest node '
+         "displacement of the mode, m), got 0.0"),
+        ({"initial": {"shape": "mode", "perturbation": 0.01, "perturbation_velocity": 0.1}},
+         'initial.perturbation_velocity: not used with initial.shape = "mode" (the mode\'s '
+         "own velocity is used), got 0.1"),
+        ({"initial": {"shape": "mode", "perturbation": 0.01},
+          "fluid": {"speed": 3.0, "ramp_time": 0.5}},
+         'fluid.ramp_time: must be 0 with initial.shape = "mode" (the mode is one of the '
+         "steady flow), got 0.5"),
+        ({"initial": {"shape": "mode", "perturbation": 0.01},
+          "loads": {"point": [{"force": [0, 1.0, 0], "stop": 0.1}]}},
+         'loads.point[0].stop: not used with initial.shape = "mode" (the mode is one of the '
+         "equilibrium under steady loads)"),
         ({"output": {"fields": ["presure"]}},
          "output.fields: unknown result variable 'presure' (did you mean 'pressure'?)"),
         ({"output": {"every": 2.0}}, "output.every: must be <= run.duration (1 s), got 2.0"),
@@ -195,6 +247,12 @@ def test_dimensionless_groups_of_the_default_hose():
 
 @pytest.mark.parametrize("data", [
     {"boundary": {"topology": "ring"}, "fluid": {"speed": 1.0}},
+    {"boundary": {"topology": "periodic"}, "initial": {"shape": "wave", "wavenumber": 2},
+     "wave": {"family": "general", "speed": 8.0}},
+    {"boundary": {"topology": "ring"}, "initial": {"shape": "wave"}, "wave": {"family": "ring"}},
+    {"boundary": {"topology": "periodic"}, "initial": {"shape": "wave", "perturbation": 0.01},
+     "wave": {"speed": 2.0}},
+    {"initial": {"shape": "mode", "mode": 2, "perturbation": 0.01}, "fluid": {"speed": 3.0}},
     {"tube": {"section": "properties", "bending_stiffness": 1.0, "shear_stiffness": 1e3,
               "mass_per_length": 0.2, "rotary_inertia": 0.0, "flow_area": 1e-4}},
 ])

@@ -177,13 +177,20 @@ def _point_loads(case: Case, place: Placement, n_elements: int):
     return tuple(loads)
 
 
-def system(case: Case, *, elements: int | None = None):
+def system(case: Case, *, elements: int | None = None, wave=None):
     """The simulator's :class:`~flexitube.dynamics.system.TubeSystem` for ``case`` (SI).
 
     ``elements`` overrides ``discretisation.elements``. Gravity and point loads are rotated
-    into the simulator's frame (module docstring).
+    into the simulator's frame (module docstring). ``wave``: the case's exact travelling wave
+    (:func:`flexitube.case.travelling.exact_wave`), whose period the periodic tube must have.
     """
     from flexitube.dynamics import tube_system
+
+    extra = {}
+    if wave is not None:
+        from flexitube.case.travelling import periodic_system_kwargs
+
+        extra = periodic_system_kwargs(case, wave)
 
     place = Placement.of(case)
     N = elements or case.discretisation.elements
@@ -206,6 +213,7 @@ def system(case: Case, *, elements: int | None = None):
         loads=_point_loads(case, place, N),
         # the explicit integrator needs a diagonal (lumped) mass matrix
         lumped_mass=case.integrator.method == "explicit",
+        **extra,
     )
 
 
@@ -243,9 +251,9 @@ def wave_speed(case: Case) -> float:
     """Phase speed c (m/s) of a transverse wave of ``initial.wavenumber`` wavelengths on the
     tube (wavenumber k = 2πn/L), from the Euler–Bernoulli dispersion relation of a pipe with
     flow speed U: (m+M) ω² − 2 M U k ω + (M U² − EI k²) k² = 0, forward root (validation.md
-    §6 in SI units); ``initial.wave_speed`` if given."""
-    if case.initial.wave_speed is not None:
-        return case.initial.wave_speed
+    §6 in SI units); ``wave.speed`` if given."""
+    if case.wave.speed is not None:
+        return case.wave.speed
     g = case.dimensionless()
     EI, M, m = g["EI"], g["M"], g["m"]
     U = case.fluid.inflow_value()
@@ -258,20 +266,34 @@ def wave_speed(case: Case) -> float:
     return float((M * U * k + math.sqrt(disc)) / (m + M) / k)
 
 
-def initial_state(case: Case, sys=None):
+def has_exact_wave(case: Case) -> bool:
+    """True when the case starts from an exact travelling wave (``[wave]``, not "linear")."""
+    return case.initial.shape == "wave" and case.wave.family != "linear"
+
+
+def initial_state(case: Case, sys=None, *, wave=None):
     """The initial :class:`~flexitube.dynamics.state.State` of ``case`` (simulator frame).
 
     Reference shape, or the static equilibrium (``initial.shape = "equilibrium"``), plus a
     lateral displacement ``perturbation`` (m) and velocity ``perturbation_velocity`` (m/s)
-    shaped by :func:`_shape`; ``shape = "wave"``: a wave of amplitude ``perturbation`` moving
-    at :func:`wave_speed`. Element frames are turned with the chords, so the initial shear
-    strain stays zero.
+    shaped by :func:`_shape`; ``shape = "wave"`` with ``wave.family = "linear"``: a wave of
+    amplitude ``perturbation`` moving at :func:`wave_speed`. Element frames are turned with
+    the chords, so the initial shear strain stays zero. An exact wave (``wave``, default
+    :func:`flexitube.case.travelling.exact_wave`) is sampled by
+    :func:`flexitube.case.travelling.wave_state`; ``shape = "mode"`` is :func:`mode_state`.
     """
     from flexitube.dynamics.state import initial_state as make_state
     from flexitube.dynamics.state import reference_config
 
+    if has_exact_wave(case):
+        from flexitube.case.travelling import exact_wave, wave_state
+
+        wave = exact_wave(case) if wave is None else wave
+        return wave_state(case, system(case, wave=wave) if sys is None else sys, wave)
     sys = system(case) if sys is None else sys
     ini = case.initial
+    if ini.shape == "mode":
+        return mode_state(case, sys).state
     if ini.shape == "equilibrium":
         from flexitube.dynamics.equilibrium import equilibrium
 
@@ -361,9 +383,14 @@ def engine(case: Case) -> Engine:
     from flexitube.io.schema import VARIABLES
 
     place = Placement.of(case)
-    sys = system(case)
+    wave = None
+    if has_exact_wave(case):
+        from flexitube.case.travelling import exact_wave
+
+        wave = exact_wave(case)
+    sys = system(case, wave=wave)
     integ = integrator(case, sys)
-    state0 = initial_state(case, sys)
+    state0 = initial_state(case, sys, wave=wave)
     dt = float(integ.dt)
     save_every = _save_every(case, dt)
     ref = place.origin + np.asarray(reference_config(sys).r) @ place.R.T
@@ -398,7 +425,19 @@ def engine(case: Case) -> Engine:
 
     attrs = {"integrator": type(integ).__name__, "time_step_s": dt,
              "save_every_steps": save_every, "elements": sys.n_elements}
-    return Engine(static=static, t_end=case.run.duration, run=run, attrs=attrs)
+    analyse = None
+    if wave is not None:
+        from flexitube.case.travelling import describe, measure
+
+        attrs["wave"] = describe(case, wave)
+
+        def analyse(ds):
+            # back to the simulator's frame, where the exact profile lives
+            pos = (ds["position"].values - place.origin) @ place.R
+            return measure(case, wave, ds["time"].values, pos, ds["s_node"].values)
+
+    return Engine(static=static, t_end=case.run.duration, run=run, attrs=attrs,
+                  analyse=analyse)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -436,7 +475,10 @@ def steady(case: Case) -> Case:
             fluid[key] = float(fluid[key][-1][1])
     for load in data.get("loads", {}).get("point", []):
         load.update(start=0.0, ramp_time=0.0, stop=math.inf)
-    data.setdefault("initial", {})["shape"] = "straight"
+    initial = data.setdefault("initial", {})
+    initial["shape"] = "straight"  # the equilibrium is found from the reference shape
+    initial.pop("mode", None)
+    data.pop("wave", None)
     return Case.from_dict(data, path=case.path)
 
 
@@ -449,21 +491,80 @@ def _equilibrium(sys):
         raise ParameterError("case", f"no static equilibrium found ({exc})") from None
 
 
+def _analysis_state(case: Case, sys):
+    """The state the linear analysis is about: the static equilibrium of ``sys`` (wall at
+    rest, steady through-flow), and on a ring or periodic tube the circulating flow
+    ``fluid.speed`` (uniform flux A0 U through the equilibrium shape; the equilibrium solver
+    itself knows only through-flow). Exact for a straight periodic tube; on a ring the
+    centrifugal load of the flow, ρ A0 U² κ, is not balanced (a relative stretch
+    ρ A0 U²/EA, e.g. 2e-4 for water at 1 m/s in the rubber hose)."""
+    eq = _equilibrium(sys)
+    state = eq.state
+    U = case.fluid.inflow_value()
+    if sys.cyclic and sys.has_fluid and U != 0:
+        from flexitube.dynamics.state import initial_state as make_state
+
+        moving = make_state(sys, position=state.config.r, quaternion=state.config.q,
+                            flow_speed=U)
+        state = dataclasses.replace(moving, mu=state.mu)
+    return state
+
+
+def _least_stable_first(lam: np.ndarray) -> np.ndarray:
+    """Order of the eigenvalues ``lam`` (1/s): largest growth rate first (|Re λ| below
+    1e-8 |λ| counted as 0: round-off of conservative systems), then by frequency."""
+    growth = np.where(np.abs(lam.real) > 1e-8 * np.maximum(1.0, np.abs(lam)), lam.real, 0.0)
+    return np.lexsort((np.abs(lam.imag), -growth))
+
+
+def _spectrum(case: Case, sys):
+    """(equilibrium state, LinearSystem, eigenvalues and mode shapes least stable first)."""
+    from flexitube.dynamics.linearise import linearise, modes
+
+    state = _analysis_state(case, sys)
+    lin = linearise(sys, state)
+    md = modes(lin)
+    lam = np.asarray(md.lam)
+    order = _least_stable_first(lam)
+    return state, lin, lam[order], np.asarray(md.shapes)[:, order]
+
+
+def _unflatten(sys, lin, v):
+    """Node displacements (n_nodes, 3) and element rotations (N, 3) of the reduced vector v."""
+    nn, N = sys.n_nodes, sys.n_elements
+    full = np.zeros(3 * nn + 3 * N + nn, dtype=complex)
+    full[lin.free] = lin.Z @ v
+    return full[: 3 * nn].reshape(nn, 3), full[3 * nn: 3 * nn + 3 * N].reshape(N, 3)
+
+
+def _motion(sys, state, dr, dtheta) -> str:
+    """What a mode moves: "torsion" (the nodes stay put, |Δr| < 1e-6 L |Δθ|), "axial" (90 %
+    of Σ|Δr|² along the local tangent of the equilibrium) or "lateral"."""
+    L = float(sys.length)
+    if np.abs(dr).max() <= 1e-6 * L * np.abs(dtheta).max():
+        return "torsion"
+    r = np.asarray(state.config.r, dtype=float)
+    nxt = np.roll(r, -1, axis=0) if sys.cyclic else np.vstack([r[1:], 2 * r[-1] - r[-2]])
+    if sys.topology == "periodic":
+        nxt[-1] += np.asarray(sys.period_vector)
+    t = nxt - r
+    if not sys.cyclic:  # centred differences inside, one-sided at the ends
+        t[1:-1] = 0.5 * (r[2:] - r[:-2])
+        t[-1] = r[-1] - r[-2]
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    along = np.sum(np.abs(np.einsum("ij,ij->i", dr, t)) ** 2)
+    return "axial" if along > 0.9 * np.sum(np.abs(dr) ** 2) else "lateral"
+
+
 def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
     """The ``count`` (default ``modes.count``) least stable modes of ``case`` about its
     static equilibrium (discrete linearisation, flexitube.dynamics.linearise), with the
-    inflow and loads at their final, steady values (:func:`steady`)."""
-    from flexitube.dynamics.linearise import linearise, modes
-
+    inflow and loads at their final, steady values (:func:`steady`); a ring or periodic
+    tube with its circulating flow (:func:`_analysis_state`)."""
     sys = system(steady(case))
-    eq = _equilibrium(sys)
-    md = modes(linearise(sys, eq.state))
-    lam = np.asarray(md.lam)
-    # least stable first (largest growth rate, round-off counted as 0), then by frequency
-    growth = np.where(np.abs(lam.real) > 1e-8 * np.maximum(1.0, np.abs(lam)), lam.real, 0.0)
-    order = np.lexsort((np.abs(lam.imag), -growth))
+    state, lin, lam, shapes = _spectrum(case, sys)
     rows = []
-    for value in lam[order][: count or case.modes.count]:
+    for j, value in enumerate(lam[: count or case.modes.count]):
         mag = abs(value)
         static = abs(value.imag) <= 1e-8 * max(1.0, mag)
         rows.append({
@@ -472,6 +573,7 @@ def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
             "growth_rate": float(value.real),
             "damping_ratio": float(-value.real / mag) if mag > 0 else 0.0,
             "kind": "static" if static else "oscillatory",
+            "motion": _motion(sys, state, *_unflatten(sys, lin, shapes[:, j])),
         })
     k = int(np.argmax(lam.real))
     worst = lam[k]
@@ -486,6 +588,70 @@ def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
         verdict = (f"unstable by flutter at {abs(worst.imag) / 2 / np.pi:.4g} Hz, growth rate "
                    f"{worst.real:.4g} 1/s")
     return ModesResult(case.name, rows, stable, verdict)
+
+
+@dataclasses.dataclass(frozen=True)
+class ModeState:
+    """The initial state of ``initial.shape = "mode"`` (simulator frame, SI).
+
+    ``number``: the mode's place in the list of :func:`linear_modes` (1 = least stable);
+    ``eigenvalue`` λ (1/s); ``displacement`` (n_nodes, 3), complex: the mode's node
+    displacement, phased and scaled so that the initial displacement Re(displacement) from
+    the equilibrium has its largest node norm equal to ``initial.perturbation`` (m) and the
+    initial velocity is Re(λ · displacement); ``equilibrium`` and ``state`` (the perturbed
+    :class:`~flexitube.dynamics.state.State`).
+    """
+
+    number: int
+    eigenvalue: complex
+    displacement: np.ndarray
+    equilibrium: object
+    state: object
+
+
+def mode_state(case: Case, sys=None) -> ModeState:
+    """The equilibrium of ``case`` plus its eigenmode number ``initial.mode`` (the order of
+    :func:`linear_modes`) with amplitude ``initial.perturbation`` (m, the largest node
+    displacement), moving with the mode's velocity: x = Re(a v), ẋ = Re(a λ v)
+    (:func:`flexitube.dynamics.linearise.perturbed_state`). Of the phases of a complex mode
+    the one with the largest node displacement is taken. The case's inflow and loads are
+    steady (the schema requires it), so ``system(case)`` is the system of the linear
+    analysis."""
+    from flexitube.dynamics.linearise import perturbed_state
+
+    sys = system(case) if sys is None else sys
+    eq_state, lin, lam, shapes = _spectrum(case, sys)
+    k = case.initial.mode
+    if k > len(lam):
+        raise ParameterError("initial.mode", f"must be <= {len(lam)} (the number of modes "
+                             "of this discretisation)", k)
+    v = shapes[:, k - 1]
+    v = v / np.abs(v).max()  # as perturbed_state normalises it
+    dr, dtheta = _unflatten(sys, lin, v)
+    if _motion(sys, eq_state, dr, dtheta) == "torsion":
+        moving = [j + 1 for j in range(shapes.shape[1])
+                  if _motion(sys, eq_state, *_unflatten(sys, lin, shapes[:, j])) != "torsion"]
+        hint = f"; the first that does is mode {moving[0]}" if moving else ""
+        raise ParameterError("initial.mode", "this mode does not move the nodes (a torsion "
+                             f"mode: the sections only rotate){hint}; flexitube modes lists "
+                             "them", k)
+    phases = np.exp(1j * np.linspace(0.0, np.pi, 180, endpoint=False))
+    peaks = np.array([np.max(np.linalg.norm((p * dr).real, axis=1)) for p in phases])
+    best = int(np.argmax(peaks))
+    a = case.initial.perturbation / peaks[best]
+    v = phases[best] * v
+    state = perturbed_state(sys, eq_state, lin, v, lam[k - 1], a)
+    if sys.cyclic and sys.has_fluid:
+        # perturbed_state starts the fluid of a ring or periodic tube at rest: restore the
+        # circulating flux (the wall velocities are kept)
+        from flexitube.dynamics.state import initial_state as make_state
+        from flexitube.dynamics.state import project_velocity
+
+        vel, _ = project_velocity(sys, state.config, state.momentum, state.t)
+        state = make_state(sys, position=state.config.r, quaternion=state.config.q,
+                           velocity=vel.r, angular_velocity=vel.w,
+                           flow_speed=case.fluid.inflow_value())
+    return ModeState(k, complex(lam[k - 1]), a * phases[best] * dr, eq_state, state)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -42,18 +42,24 @@ class Engine:
       axis n); returns ``None`` when it finished, or a one-line reason when the integration
       failed (e.g. a Newton solve did not converge).
     * ``attrs`` -- extra global attributes for the results file (time step, integrator, …).
+    * ``analyse`` -- optional ``analyse(ds)`` of the written results (an ``xarray.Dataset``)
+      returning an object with ``apply(summary)`` (the run summary with the analysis) and
+      ``attributes()`` (added to the results file): e.g. the measured speed and shape error
+      of an exact travelling wave (:func:`flexitube.case.travelling.measure`).
     """
 
     static: dict[str, np.ndarray]
     t_end: float
     run: Callable[[Callable[[Chunk], None]], str | None]
     attrs: dict = dataclasses.field(default_factory=dict)
+    analyse: Callable | None = None
 
 
 @dataclasses.dataclass(frozen=True)
 class RunResult:
     """What :func:`run_case` did: ``directory``, ``results`` (the .nc path), ``status``
-    ("completed", "failed"), the motion ``summary`` (:class:`~flexitube.viz.motion.MotionSummary`),
+    ("completed", "failed"), the motion ``summary`` (:class:`~flexitube.viz.motion.MotionSummary`;
+    its message includes the engine's analysis, e.g. of an exact travelling wave),
     ``saved_states`` and ``wall_time`` (s)."""
 
     directory: Path
@@ -160,10 +166,18 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
     status = "completed" if failure is None else "failed"
     if failure is not None:
         writer.set_attributes(status="failed", error=failure)
-    summary = summarise(load(path)) if writer.n_saved else None
+    summary = None
     extra = {}
+    if writer.n_saved:
+        ds = load(path)
+        summary = summarise(ds)
+        analyse = getattr(engine, "analyse", None)  # optional in engines made elsewhere
+        if analyse is not None:
+            report = analyse(ds)
+            extra.update(report.attributes())
+            summary = report.apply(summary)
     if summary is not None:
-        extra = {
+        extra |= {
             "summary": summary.message,
             "summary_kind": summary.kind,
             "summary_frequency_hz": summary.frequency,

@@ -421,11 +421,14 @@ class LoadsSection(Section):
 class InitialSection(Section):
     """`[initial]`: placement of the tube and the initial state (straight + perturbation)."""
 
-    shape: Literal["straight", "equilibrium", "wave"] = field(
+    shape: Literal["straight", "equilibrium", "wave", "mode"] = field(
         "straight", "", "straight: the reference configuration (straight, or a circle for a "
         "ring). equilibrium: the static equilibrium of the case (e.g. sag under gravity), "
-        "found by Newton continuation. wave: a travelling wave of wavenumber `wavenumber` "
-        "and amplitude `perturbation` (periodic tube or ring)."
+        "found by Newton continuation. wave: a travelling wave, described by the [wave] "
+        "table (periodic tube or ring). mode: the static equilibrium plus its eigenmode "
+        "number `mode` (the list of `flexitube modes`), scaled so that the largest node "
+        "displacement is `perturbation`, moving with the mode's own velocity: a state on the "
+        "linear mode, which then grows, decays or oscillates at its eigenvalue."
     )
     origin: Vec3 = field((0.0, 0.0, 0.0), "m", "Position of the node at s = 0.",
                          type_text="[3 numbers]")
@@ -435,24 +438,24 @@ class InitialSection(Section):
     )
     normal: Vec3 = field(
         (0.0, 1.0, 0.0), "1", "Direction of the body axis E₂ at s = 0 (made orthogonal to "
-        "direction); a ring lies in the plane of direction and normal.",
-        type_text="[3 numbers]"
+        "direction); a ring lies in the plane of direction and normal; a planar wave bends "
+        "in the plane of direction and normal.", type_text="[3 numbers]"
     )
     perturbation: Finite = field(
         0.0, "m", "Amplitude of the lateral displacement added to the initial shape, along "
         "`normal` (outwards on a ring), shaped to the supports: (s/L)² with a free end, "
         "sin(πs/L) between supports, sin(2πns/L) on a periodic tube or ring (n = wavenumber). "
-        "With shape = \"wave\": the wave amplitude.", ge=0
+        "shape = \"wave\" with wave.family = \"linear\": the wave amplitude. "
+        "shape = \"mode\": the largest node displacement of the mode (required).", ge=0
     )
     perturbation_velocity: Finite = field(
         0.0, "m/s", "Amplitude of a lateral initial velocity along `normal`.", ge=0
     )
-    wavenumber: int = field(1, "", "Number n of wavelengths along the tube (periodic, ring, wave).",
-                            ge=1, le=10000)
-    wave_speed: Finite | None = field(
-        None, "m/s", "Phase speed of the initial travelling wave; default: the speed given by "
-        "the linear dispersion relation at that wavenumber."
-    )
+    wavenumber: int = field(1, "", "Number n of wavelengths along the tube (periodic, ring, "
+                            "wave: each wave has the reference length L/n).", ge=1, le=10000)
+    mode: int = field(1, "", "With shape = \"mode\": which eigenmode of the linearisation "
+                      "about the equilibrium shapes the perturbation, 1 = the least stable, "
+                      "n = the n-th of the list printed by `flexitube modes`.", ge=1, le=1000)
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -467,7 +470,69 @@ class InitialSection(Section):
             raise ConsistencyError(
                 "normal", "must not be parallel to initial.direction", list(n)
             )
+        # value-based rules (not "was the key written"): a resolved case, with every key
+        # written out, must validate the same way
+        if self.mode != 1 and self.shape != "mode":
+            raise ConsistencyError("mode", 'only used with initial.shape = "mode"', self.mode)
+        if self.shape == "mode":
+            if not self.perturbation > 0:
+                raise ConsistencyError(
+                    "perturbation", 'must be > 0 with initial.shape = "mode" (the largest '
+                    "node displacement of the mode, m)", self.perturbation
+                )
+            if self.perturbation_velocity != 0:
+                raise ConsistencyError(
+                    "perturbation_velocity", 'not used with initial.shape = "mode" (the '
+                    "mode's own velocity is used)", self.perturbation_velocity
+                )
         return self
+
+
+#: the exact families of flexitube.waves, as the ``flexitube waves`` command names them
+EXACT_WAVE_FAMILIES = ("elastica", "quadrature", "general", "ring")
+
+
+class WaveSection(Section):
+    """`[wave]`: the travelling wave of `initial.shape = "wave"` (theory: travelling waves).
+
+    `linear`: a small sinusoidal wave of amplitude `initial.perturbation` (m) started with the
+    velocity of a wave moving at the phase speed of the linear (Euler–Bernoulli) dispersion
+    relation: an approximation. The other families are the exact nonlinear travelling waves
+    of `flexitube.waves` (the `flexitube waves` command), sampled at the nodes and elements
+    (positions, frames, velocities, angular velocities, fluid flux): `elastica` (family a:
+    inextensible, constant area, closed form), `quadrature` (b: inextensible, area A(κ)),
+    `general` (c: extensible and shearable, any area law; exact for the simulator's model)
+    on a periodic tube, `ring` (d: the sliding, rigidly rotating ring) on a ring. Each wave
+    has the reference length L/n (n = `initial.wavenumber`) and bends in the plane of
+    `initial.direction` and `initial.normal`; its flow speed u0 is `fluid.speed` (the fluid
+    speed relative to the wall where the flow area is A0). The run summary reports the
+    measured translation speed and the shape error against the exact profile. The periodic
+    tube's period is L along `initial.direction`, so a wave fits it only when its spatial
+    period equals its reference length: the `general` wave without `amplitude` (amplitude
+    and load solved so that it fits; it needs a wave speed whose sliding tension stretches
+    the tube). Inextensible waves (elastica, quadrature) are shorter in space than along
+    the tube and need a periodic tube with any period vector.
+    """
+
+    family: Literal["linear", "elastica", "quadrature", "general", "ring"] = field(
+        "linear", "", "Which wave: linear (approximate, small amplitude) or one of the exact "
+        "families elastica, quadrature, general, ring."
+    )
+    speed: Finite | None = field(
+        None, "m/s", "Wave speed c relative to the material (reference arc length per time; "
+        "the shape moves towards increasing s). linear: default the phase speed of the "
+        "dispersion relation at that wavenumber. elastica, quadrature, general: required. "
+        "ring: default 0 (the ring rotates at −2πc/L rad/s)."
+    )
+    amplitude: Finite | None = field(
+        None, "rad", "Largest tangent angle θ_max of the wave (elastica, quadrature, "
+        "general). general: leave it out for the wave that fits the periodic tube; "
+        "elastica, quadrature: required.", gt=0, lt=math.pi
+    )
+    pressure: Finite = field(
+        0.0, "Pa", "Gauge pressure p0 of the fluid where the flow area is A0 (exact "
+        "families; with the flow speed it sets the Bernoulli constant)."
+    )
 
 
 class DiscretisationSection(Section):
@@ -568,6 +633,7 @@ class CaseModel(Section):
     boundary: BoundarySection = BoundarySection()
     loads: LoadsSection = LoadsSection()
     initial: InitialSection = InitialSection()
+    wave: WaveSection = WaveSection()
     discretisation: DiscretisationSection = DiscretisationSection()
     integrator: IntegratorSection = IntegratorSection()
     run: RunSection = RunSection()
@@ -609,6 +675,9 @@ class CaseModel(Section):
             raise ConsistencyError(
                 "initial.shape", '"wave" needs boundary.topology = "periodic" or "ring"', "wave"
             )
+        self._wave_consistent()
+        if self.initial.shape == "mode":
+            self._mode_consistent()
         dt = self.integrator.time_step
         if dt is not None and dt > self.run.duration:
             raise ConsistencyError(
@@ -625,6 +694,71 @@ class CaseModel(Section):
                     "output.every", f"must be >= integrator.time_step ({dt:g} s)", every
                 )
         return self
+
+    def _wave_consistent(self) -> None:
+        """Rules of the [wave] table (raise ConsistencyError naming the key)."""
+        w, ini = self.wave, self.initial
+        # value-based like InitialSection's rules (resolved cases validate the same way)
+        if ini.shape != "wave":
+            for name, info in WaveSection.model_fields.items():
+                if getattr(w, name) != info.default:
+                    raise ConsistencyError(f"wave.{name}", 'only used with initial.shape = "wave"',
+                                           getattr(w, name))
+            return
+        fam = f'wave.family = "{w.family}"'
+        topology = self.boundary.topology
+        if w.family == "ring" and topology != "ring":
+            raise ConsistencyError("wave.family", '"ring" needs boundary.topology = "ring"',
+                                   w.family)
+        if w.family in ("elastica", "quadrature", "general") and topology != "periodic":
+            raise ConsistencyError(
+                "wave.family", f'"{w.family}" needs boundary.topology = "periodic" (on a ring: '
+                '"ring" or "linear")', w.family
+            )
+        if w.family == "linear":
+            for name in ("amplitude", "pressure"):
+                if getattr(w, name) not in (None, 0.0):
+                    raise ConsistencyError(
+                        f"wave.{name}", "only used with the exact families (elastica, "
+                        "quadrature, general, ring); the linear wave's amplitude is "
+                        "initial.perturbation (m)"
+                    )
+            return
+        for name in ("perturbation", "perturbation_velocity"):
+            if getattr(ini, name) != 0:
+                raise ConsistencyError(
+                    f"initial.{name}", f"not used with {fam} (the exact wave sets the whole "
+                    "initial state; its amplitude is wave.amplitude, rad)"
+                )
+        if w.family != "ring" and w.speed is None:
+            raise ConsistencyError("wave.speed", f"required with {fam} (m/s)")
+        if w.family in ("elastica", "quadrature") and w.amplitude is None:
+            raise ConsistencyError("wave.amplitude", f"required with {fam} (rad)")
+        if w.family == "ring":
+            if w.amplitude is not None:
+                raise ConsistencyError("wave.amplitude", 'not used with wave.family = "ring" '
+                                       "(a uniform wave: a circle)")
+            if ini.wavenumber != 1:
+                raise ConsistencyError("initial.wavenumber", 'not used with wave.family = '
+                                       '"ring" (a uniform wave: a circle)')
+
+    def _mode_consistent(self) -> None:
+        """shape = "mode" perturbs the steady equilibrium: inflow and loads must be steady."""
+        f = self.fluid
+        key = "fluid.flux" if f.flux is not None else "fluid.speed"
+        if f.uses_schedule():
+            raise ConsistencyError(key, 'must be a constant with initial.shape = "mode" (the '
+                                   "mode is one of the steady flow)")
+        if f.ramp_time > 0:
+            raise ConsistencyError("fluid.ramp_time", 'must be 0 with initial.shape = "mode" '
+                                   "(the mode is one of the steady flow)", f.ramp_time)
+        for i, p in enumerate(self.loads.point):
+            for name in ("start", "stop", "ramp_time"):
+                if getattr(p, name) != PointLoad.model_fields[name].default:
+                    raise ConsistencyError(
+                        f"loads.point[{i}].{name}", 'not used with initial.shape = "mode" '
+                        "(the mode is one of the equilibrium under steady loads)"
+                    )
 
     @property
     def save_every(self) -> float:

@@ -168,11 +168,22 @@ def check(
         typer.echo(c.to_toml(), nl=False)
         return
     g = c.dimensionless()
+    wave = None
+    from flexitube.case.build import has_exact_wave
+
+    if has_exact_wave(c):  # does the wave exist, and fit the tube? (seconds)
+        from flexitube.case.build import system
+        from flexitube.case.travelling import describe, exact_wave
+
+        wave = exact_wave(c)
+        system(c, wave=wave)
     typer.echo(f"{case}: valid. {c.title or c.name}")
     typer.echo(
         f"  β = {g['beta']:.4g}, u = {g['u']:.4g}, γ = {g['gamma']:.4g} "
         f"(Païdoussis' groups), time scale L²√((M+m)/EI) = {g['time_scale']:.4g} s"
     )
+    if wave is not None:
+        typer.echo(f"  {describe(c, wave)}")
 
 
 def _modes_json(result) -> str:
@@ -202,7 +213,7 @@ def modes(
     from rich.table import Table
 
     table = Table(title=f"{c.title or c.name}: modes about the equilibrium")
-    for col in ("#", "frequency (Hz)", "growth rate (1/s)", "damping ratio", "kind"):
+    for col in ("#", "frequency (Hz)", "growth rate (1/s)", "damping ratio", "kind", "motion"):
         table.add_column(col, justify="right")
     for i, m in enumerate(result.modes):
         table.add_row(
@@ -211,6 +222,7 @@ def modes(
             f"{m['growth_rate']:.4g}",
             f"{m['damping_ratio']:.4g}",
             m["kind"],
+            m["motion"],
         )
     console = _console(stderr=False)
     console.print(table)

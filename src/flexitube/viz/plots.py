@@ -146,7 +146,8 @@ def snapshot_times(ds, count: int) -> np.ndarray:
     n = len(t)
     f = ds.attrs.get("summary_frequency_hz")
     kind = ds.attrs.get("summary_kind")
-    if f is not None and np.isfinite(f) and f > 0 and kind in ("fluttering", "oscillating"):
+    if f is not None and np.isfinite(f) and f > 0 and kind in ("fluttering", "oscillating",
+                                                                 "travelling"):
         period = 1.0 / float(f)
         if period < 0.5 * (t[-1] - t[0]):
             targets = t[-1] - period + period * np.arange(count) / count
