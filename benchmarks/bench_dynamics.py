@@ -51,19 +51,22 @@ def hose_with_flow(n):
                        inflow=Inflow.constant_speed(2.0))
 
 
-def time_steps(sys_, integ, steps, repeat=3):
-    """Median wall time per step (s) of `steps` jitted steps (after compilation)."""
+def time_steps(sys_, integ, steps, repeat=3, state=None):
+    """Median wall time per step (s) of `steps` jitted steps (after compilation), and the
+    mean Newton iterations and Jacobian evaluations per step (implicit integrator)."""
     import jax
 
     from flexitube.dynamics import initial_state
 
-    st = initial_state(sys_)
+    st = initial_state(sys_) if state is None else state
+    if hasattr(integ, "prepare"):
+        st = integ.prepare(sys_, st)
 
     @jax.jit
     def run(s):
         def body(c, _):
             c2, info = integ.step(sys_, c)
-            return c2, info["iterations"]
+            return c2, (info["iterations"], info.get("jacobians", 0))
 
         return jax.lax.scan(body, s, None, length=steps)
 
@@ -75,7 +78,8 @@ def time_steps(sys_, integ, steps, repeat=3):
         out = run(st)
         jax.block_until_ready(out)
         ts.append((time.perf_counter() - t0) / steps)
-    return float(np.median(ts)), float(np.mean(np.asarray(out[1])))
+    its, jacs = (np.asarray(a) for a in out[1])
+    return float(np.median(ts)), float(its.mean()), float(np.mean(jacs))
 
 
 def scaling(ns, steps):
@@ -83,9 +87,9 @@ def scaling(ns, steps):
 
     for n in ns:
         s = rod_system(n)
-        tex, _ = time_steps(s, ExplicitVerlet(1e-6), steps)
+        tex, _, _ = time_steps(s, ExplicitVerlet(1e-6), steps)
         s2 = hose_with_flow(n)
-        tim, its = time_steps(s2, ImplicitMidpoint(1e-3), max(5, steps // 20))
+        tim, its, _ = time_steps(s2, ImplicitMidpoint(1e-3), max(5, steps // 20))
         print(json.dumps({"n": n, "explicit_s_per_step": tex, "implicit_s_per_step": tim,
                           "implicit_mean_newton_iterations": its}), flush=True)
 
@@ -104,7 +108,7 @@ def explicit_vs_pyelastica(py, ns, dt):
     for n in ns:
         s = rod_system(n)
         dt_stable = ExplicitVerlet.stable_time_step(s, initial_state(s))
-        ours, _ = time_steps(s, ExplicitVerlet(dt), 2000)
+        ours, _, _ = time_steps(s, ExplicitVerlet(dt), 2000)
         pe = elastica(py, n, dt, 2000 * dt)
         print(json.dumps({"n": n, "dt": dt, "flexitube_s_per_step": ours,
                           "pyelastica_s_per_step": pe["seconds_per_step"],

@@ -4,15 +4,24 @@ The Newton systems of the discrete tube couple each "cell" (node + following ele
 cells at most ``b`` away. Grouping ``b`` consecutive cells into a super-block makes the
 Jacobian block-tridiagonal (block-cyclic for rings and periodic tubes). It is obtained from
 ``3·B`` (at most ``5·B``) Jacobian–vector products (forward-mode autodiff of the residual) by
-the classical Curtis–Powell–Reid compression, and factorised by block Gaussian elimination
-(block Thomas) in a ``lax.scan``: O(N) work and memory per step. Cyclic systems use the
-Sherman–Morrison–Woodbury formula for the two corner blocks.
+the classical Curtis–Powell–Reid compression, and factorised by **block cyclic reduction**
+(Hockney 1965; Heller 1976): each level eliminates the odd-numbered blocks of the current
+system with batched B × B inverses, leaving a block-tridiagonal system on the even-numbered
+ones, until one block is left. The work is O(N B³) and the memory O(N B²) (geometric series
+of level sizes), like block Thomas, but every level is a handful of *batched* operations, so
+the sequential depth is ⌈log₂ n⌉ instead of n: on a CPU this removes the per-block overhead of
+a sequential loop that dominated the block-Thomas ``lax.scan`` (≈ 1–5 µs per block and
+operation). Cyclic systems use the Sherman–Morrison–Woodbury formula for the two corner blocks.
+
+No pivoting across blocks is done (as in block Thomas): every diagonal block met during the
+reduction must be non-singular. The cell layout (:mod:`flexitube.dynamics.layout`) makes each
+diagonal block of the saddle-point Newton matrices non-singular by itself; the reduced blocks
+are Schur complements of those (checked against dense solves in the tests).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from jax import lax
 from jax.scipy.linalg import lu_factor, lu_solve
 
 from flexitube._jax import jax, jnp
@@ -32,6 +41,8 @@ def jacobian_blocks(fun, X, cyclic: bool):
     ``fun`` maps (n, B) → (n, B) and row block k may depend only on blocks k−1, k, k+1
     (cyclically if ``cyclic``). Returns arrays of shape (n, B, B): ``lower[k] = ∂f_k/∂X_{k−1}``,
     ``diag[k] = ∂f_k/∂X_k``, ``upper[k] = ∂f_k/∂X_{k+1}`` (zero beyond the ends if not cyclic).
+
+    One linearisation of ``fun`` (``jax.linearize``) is applied to the 3B colour seeds.
     """
     n, B = X.shape
     cls = colour_classes(n)
@@ -39,11 +50,8 @@ def jacobian_blocks(fun, X, cyclic: bool):
     colour = cls[:, None] * B + np.arange(B)[None, :]  # (n, B)
     seeds = (colour[None, :, :] == np.arange(ncls * B)[:, None, None]).astype(float)
     seeds = jnp.asarray(seeds)
-
-    def jvp1(s):
-        return jax.jvp(fun, (X,), (s,))[1]
-
-    Y = jax.vmap(jvp1)(seeds)  # (ncol, n, B)
+    _, lin = jax.linearize(fun, X)
+    Y = jax.vmap(lin)(seeds)  # (ncol, n, B)
     k = np.arange(n)
 
     def gather(kcol):
@@ -60,60 +68,80 @@ def jacobian_blocks(fun, X, cyclic: bool):
     return lower, diag, upper
 
 
-def _thomas_factor(lower, diag, upper):
-    def body(carry, blk):
-        lu_prev, up_prev = carry
-        lo, d, up = blk
-        # W = lo @ D'^{-1}_{k-1};  D'_k = d − W @ up_{k−1}
-        Wt = lu_solve(lu_prev, lo.T, trans=1)  # (D'^{-T} lo^T) = W^T
-        dk = d - Wt.T @ up_prev
-        luk = lu_factor(dk)
-        return (luk, up), (luk, Wt.T)
-
-    lu0 = lu_factor(diag[0])
-    B = diag.shape[1]
-    (_, _), (lus, Ws) = lax.scan(body, (lu0, upper[0]), (lower[1:], diag[1:], upper[1:]))
-    lu_all = (
-        jnp.concatenate([lu0[0][None], lus[0]]),
-        jnp.concatenate([lu0[1][None], lus[1]]),
-    )
-    Ws = jnp.concatenate([jnp.zeros((1, B, B)), Ws])
-    return lu_all, Ws, upper
+def _mm(a, b):
+    return jnp.einsum("kij,kjl->kil", a, b)
 
 
-def _thomas_solve(fac, b):
-    (lu, piv), Ws, upper = fac
+def _mv(a, x):
+    return jnp.einsum("kij,kj->ki", a, x)
 
-    def fwd(y_prev, blk):
-        W, bk = blk
-        yk = bk - W @ y_prev
-        return yk, yk
 
-    y0 = b[0]
-    _, ys = lax.scan(fwd, y0, (Ws[1:], b[1:]))
-    y = jnp.concatenate([y0[None], ys])
+def _shift_down(a):
+    """a[j−1] at j (zero at j = 0); same length."""
+    return jnp.concatenate([jnp.zeros_like(a[:1]), a[:-1]])
 
-    def bwd(x_next, blk):
-        lu_k, piv_k, up_k, yk = blk
-        xk = lu_solve((lu_k, piv_k), yk - up_k @ x_next)
-        return xk, xk
 
-    xn = lu_solve((lu[-1], piv[-1]), y[-1])
-    _, xs = lax.scan(bwd, xn, (lu[:-1], piv[:-1], upper[:-1], y[:-1]), reverse=True)
-    return jnp.concatenate([xs, xn[None]])
+def _fit(a, m):
+    """First m entries of a (zero-padded when a is shorter)."""
+    if a.shape[0] >= m:
+        return a[:m]
+    return jnp.concatenate([a, jnp.zeros((m - a.shape[0],) + a.shape[1:], a.dtype)])
+
+
+def _bcr_factor(lower, diag, upper):
+    """Block cyclic reduction of the (non-cyclic) block-tridiagonal matrix."""
+    levels = []
+    L, D, U = lower, diag, upper
+    while D.shape[0] > 1:
+        n = D.shape[0]
+        ne = (n + 1) // 2
+        Lo, Do, Uo = L[1::2], D[1::2], U[1::2]
+        Le, De, Ue = L[0::2], D[0::2], U[0::2]
+        Dinv = jnp.linalg.inv(Do)  # (no, B, B)
+        # even row j couples to odd rows j−1 (left) and j (right)
+        DinvL, LoL, UoL = (_fit(_shift_down(_fit(a, ne)), ne) for a in (Dinv, Lo, Uo))
+        DinvR, LoR, UoR = (_fit(a, ne) for a in (Dinv, Lo, Uo))
+        alpha = _mm(Le, DinvL)
+        beta = _mm(Ue, DinvR)
+        D = De - _mm(alpha, UoL) - _mm(beta, LoR)
+        L = -_mm(alpha, LoL)
+        U = -_mm(beta, UoR)
+        # back substitution: x_odd = Dinv b_odd − (Dinv Lo) x_even[j] − (Dinv Uo) x_even[j+1]
+        levels.append((Dinv, _mm(Dinv, Lo), _mm(Dinv, Uo), alpha, beta))
+    return levels, jnp.linalg.inv(D[0])
+
+
+def _bcr_solve(fac, b):
+    levels, Dlast = fac
+    stack = []
+    for _dinv, _, _, alpha, beta in levels:
+        ne = alpha.shape[0]
+        bo, be = b[1::2], b[0::2]
+        stack.append(bo)
+        b = be - _mv(alpha, _fit(_shift_down(_fit(bo, ne)), ne)) - _mv(beta, _fit(bo, ne))
+    x = (Dlast @ b[0])[None]
+    for (Dinv, DL, DU, alpha, _), bo in zip(reversed(levels), reversed(stack), strict=True):
+        no, ne = bo.shape[0], alpha.shape[0]
+        xo = _mv(Dinv, bo) - _mv(DL, x[:no]) - _mv(DU, _fit(x[1:], no))
+        n = ne + no
+        both = jnp.stack([x, _fit(xo, ne)], axis=1).reshape((2 * ne,) + x.shape[1:])
+        x = both[:n]
+    return x
 
 
 def factor(lower, diag, upper, cyclic: bool):
-    """Factorisation of a block-tridiagonal (or block-cyclic) matrix for :func:`solve`."""
+    """Factorisation of a block-tridiagonal (or block-cyclic) matrix for :func:`solve`.
+
+    ``lower``, ``diag``, ``upper`` of shape (n, B, B) as returned by :func:`jacobian_blocks`.
+    """
     n, B, _ = diag.shape
-    up_cut = upper.at[-1].set(0.0) if cyclic else upper
-    fac = _thomas_factor(lower, diag, up_cut)
     if not cyclic:
-        return (fac, None)
+        return (_bcr_factor(lower, diag, upper), None)
+    fac = _bcr_factor(lower.at[0].set(0.0), diag, upper.at[-1].set(0.0))
     # A = T + U V^T with U = [E_0, E_{n-1}], V^T = [[0..0, lower_0], [upper_{n-1}, 0..0]]
     Ucols = jnp.zeros((2 * B, n, B))
     Ucols = Ucols.at[:B, 0, :].set(jnp.eye(B)).at[B:, -1, :].set(jnp.eye(B))
-    TinvU = jax.vmap(lambda c: _thomas_solve(fac, c))(Ucols)  # (2B, n, B)
+    TinvU = jax.vmap(lambda c: _bcr_solve(fac, c))(Ucols)  # (2B, n, B)
 
     def VT(x):  # (n, B) -> (2B,)
         return jnp.concatenate([lower[0] @ x[-1], upper[-1] @ x[0]])
@@ -125,7 +153,7 @@ def factor(lower, diag, upper, cyclic: bool):
 def solve(fact, b):
     """Solve A x = b with a factorisation from :func:`factor`; ``b`` has shape (n, B)."""
     fac, wood = fact
-    y = _thomas_solve(fac, b)
+    y = _bcr_solve(fac, b)
     if wood is None:
         return y
     TinvU, cap_lu, lo0, upn = wood

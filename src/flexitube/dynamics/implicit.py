@@ -14,7 +14,9 @@ Discrete Lagrange–d'Alembert with holonomic constraints g(q) = 0 at the time n
 where F^∓ pull the midpoint non-conservative virtual work (damping, drag, loads, the open
 outlet) back to the end points. Second order, symmetric, symplectic and momentum-preserving
 for conservative systems; the constraint (fluid volume per element) holds to the Newton
-tolerance. Newton uses the banded Jacobian (O(N) per step).
+tolerance. Newton uses the banded Jacobian (O(N) per step), by default factorised once and
+kept across steps (chord Newton, refreshed when the iteration slows down; see
+:mod:`flexitube.dynamics.newton`).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from flexitube._jax import jnp
 from flexitube.dynamics import discrete as dd
 from flexitube.dynamics.discrete import Config, Tangent
 from flexitube.dynamics.layout import from_cells, inlet_slot, make_layout, to_cells
-from flexitube.dynamics.newton import newton
+from flexitube.dynamics.newton import NewtonCache, chord_newton, empty_cache, newton
 from flexitube.dynamics.state import State
 from flexitube.dynamics.system import TubeSystem
 from flexitube.errors import ParameterError
@@ -74,8 +76,26 @@ def _midpoint_forces(sys, cfg0, cfg1, t0, dt):
     return Fm.scale(dt), Fp.scale(dt)
 
 
+@partial(jax.tree_util.register_dataclass,
+         data_fields=["t", "config", "momentum", "mu", "increment", "newton"], meta_fields=[])
+@dataclasses.dataclass(frozen=True)
+class ImplicitState(State):
+    """A :class:`~flexitube.dynamics.state.State` that also carries the implicit integrator's
+    factorised Newton matrix (:class:`~flexitube.dynamics.newton.NewtonCache`) from step to
+    step (solver data, not physics). Made by :meth:`ImplicitMidpoint.prepare`."""
+
+    newton: NewtonCache | None = None
+
+    def without_cache(self) -> State:
+        """The plain :class:`State` (drops the solver cache)."""
+        return State(self.t, self.config, self.momentum, self.mu, self.increment)
+
+
+_JACOBIAN = ("reuse", "step", "iteration")
+
+
 @partial(jax.tree_util.register_dataclass, data_fields=["dt"],
-         meta_fields=["tol", "max_iter"])
+         meta_fields=["tol", "max_iter", "jacobian", "refresh_rate"])
 @dataclasses.dataclass(frozen=True)
 class ImplicitMidpoint:
     """Variational midpoint integrator on SO(3) with SHAKE/RATTLE constraints.
@@ -83,20 +103,38 @@ class ImplicitMidpoint:
     ``dt`` time step (s); ``tol`` Newton tolerance on the scaled update (positions relative to
     Δs, rotations in rad, fluid labels relative to A0·Δs); ``max_iter`` Newton iterations.
     Declared order: 2.
+
+    ``jacobian`` chooses the Newton matrix (the converged solution is the same, to ``tol``):
+
+    * ``"reuse"`` (default) -- chord Newton with the factorised banded Jacobian kept across
+      iterations *and steps* (carried by an :class:`ImplicitState`, see :meth:`prepare`;
+      :func:`~flexitube.dynamics.simulate.simulate` does this), re-evaluated at the current
+      iterate when the contraction factor of the iteration exceeds ``refresh_rate``
+      (:func:`~flexitube.dynamics.newton.chord_newton`). Given a plain ``State`` it behaves
+      like ``"step"``.
+    * ``"step"`` -- a fresh Jacobian at every step's predictor, kept for that step's
+      iterations (simplified Newton).
+    * ``"iteration"`` -- full Newton (a fresh Jacobian at every iterate; reference).
     """
 
     dt: float
     tol: float = 1e-12
     max_iter: int = 25
+    jacobian: str = "reuse"
+    refresh_rate: float = 0.25
     order = 2
 
     def __post_init__(self):
         if isinstance(self.dt, int | float) and not self.dt > 0:
             raise ParameterError("dt", "must be > 0 s", self.dt)
+        if self.jacobian not in _JACOBIAN:
+            raise ParameterError("jacobian", f"must be one of {list(_JACOBIAN)}",
+                                 self.jacobian)
+        if not 0.0 < float(self.refresh_rate) < 1.0:
+            raise ParameterError("refresh_rate", "must be in (0, 1)", self.refresh_rate)
 
-    def step(self, sys: TubeSystem, state: State):
-        """One step t → t + dt. Returns (new state, info dict with 'mu' at t, 'iterations',
-        'converged', 'error', 'inlet_reaction' (generalised force on the inlet label, Pa))."""
+    def _problem(self, sys: TubeSystem, state: State):
+        """The step's Newton problem: (F, X0, layout, X -> (cfg1, mu))."""
         dt = self.dt
         lay = make_layout(sys)
         cfg0, p0, t0 = state.config, state.momentum, state.t
@@ -141,15 +179,49 @@ class ImplicitMidpoint:
         inc = state.increment
         X0 = to_cells(lay, sys, inc.r, inc.w, inc.chi, state.mu)
         X0 = jnp.where(fixed, presc, X0)
-        X, it, err, ok, (p1, a0) = newton(F_full, X0, lay, sys.cyclic, tol=self.tol,
-                                          max_iter=self.max_iter)
+        return F_full, X0, lay, cfg_of
+
+    def prepare(self, sys: TubeSystem, state: State) -> State:
+        """``state`` as an :class:`ImplicitState` with an empty Newton cache (shapes only,
+        nothing is computed), so that :meth:`step` can carry the Jacobian across steps
+        (``jacobian="reuse"``); other modes return ``state`` unchanged."""
+        if self.jacobian != "reuse":
+            return state
+        if isinstance(state, ImplicitState):
+            state = state.without_cache()
+        F, X0, lay, _ = self._problem(sys, state)
+        cache = empty_cache(F, X0, lay, sys.cyclic)
+        return ImplicitState(state.t, state.config, state.momentum, state.mu,
+                             state.increment, cache)
+
+    def step(self, sys: TubeSystem, state: State):
+        """One step t → t + dt. Returns (new state, info dict with 'mu' at t, 'iterations',
+        'converged', 'error', 'jacobians' (Jacobian evaluations in this step) and
+        'inlet_reaction' (generalised force on the inlet label, Pa)). An
+        :class:`ImplicitState` in gives an :class:`ImplicitState` out."""
+        dt = self.dt
+        cfg0, t0 = state.config, state.t
+        F_full, X0, lay, cfg_of = self._problem(sys, state)
+        cache = state.newton if isinstance(state, ImplicitState) else None
+        if cache is not None and self.jacobian == "reuse":
+            X, it, err, ok, (p1, a0), cache, nj = chord_newton(
+                F_full, X0, lay, sys.cyclic, cache, tol=self.tol, max_iter=self.max_iter,
+                rate=self.refresh_rate)
+        else:
+            full = self.jacobian == "iteration"
+            X, it, err, ok, (p1, a0) = newton(F_full, X0, lay, sys.cyclic, tol=self.tol,
+                                              max_iter=self.max_iter, refresh=int(full))
+            nj = it if full else jnp.ones((), jnp.int32)
         cfg1, mu = cfg_of(X)
         dr, xi, dchi, _ = from_cells(lay, sys, X)
-        new = State(t0 + dt, cfg1, p1, mu, Tangent(dr, xi, dchi))
+        if cache is not None:
+            new = ImplicitState(t0 + dt, cfg1, p1, mu, Tangent(dr, xi, dchi), cache)
+        else:
+            new = State(t0 + dt, cfg1, p1, mu, Tangent(dr, xi, dchi))
         # generalised reaction force on the prescribed inlet label (its DEL residual / Δt)
         reaction = -a0 / dt if (sys.has_fluid and sys.open_flow) else jnp.zeros(())
         info = {"mu": mu, "iterations": it, "converged": ok, "error": err,
-                "inlet_reaction": reaction}
+                "jacobians": nj, "inlet_reaction": reaction}
         if sys.nonconservative:
             info["work"] = step_work(sys, cfg0, cfg1, t0, dt)
         return new, info

@@ -1,13 +1,25 @@
-"""Newton iteration on the cell layout with a banded Jacobian (O(N) per iteration).
+"""Newton iterations on the cell layout with a banded Jacobian (O(N) per iteration).
 
-The Jacobian is built once per solve at the starting guess by compressed forward-mode
-autodiff (:func:`flexitube.dynamics.banded.jacobian_blocks`), rows are equilibrated, and the
-block-Thomas factors are reused for every iteration (simplified Newton; for time steps the
-starting guess is the previous increment, so the contraction factor is O(Δt) small).
-Optionally the Jacobian is refreshed every ``refresh`` iterations (full Newton for statics).
+The Jacobian is obtained by compressed forward-mode autodiff
+(:func:`flexitube.dynamics.banded.jacobian_blocks`), its rows are equilibrated, and it is
+factorised by block cyclic reduction (:func:`flexitube.dynamics.banded.factor`).
+
+* :func:`newton` -- simplified Newton (Jacobian at the starting guess, ``refresh=0``) or full
+  Newton (``refresh=1``, statics);
+* :func:`chord_newton` -- chord (modified) Newton whose factorised Jacobian is *kept across
+  solves* in a :class:`NewtonCache` (the implicit integrator carries it from step to step) and
+  refreshed at the current iterate only when the observed contraction factor
+  θ_k = |δX_k|/|δX_{k−1}| exceeds ``rate`` (slow convergence or divergence), or when the cache
+  is empty. The converged solution is the same as with a fresh Jacobian: only the iteration
+  matrix differs, the residual and the stopping test (|δX| ≤ tol in the scaled norm of
+  :class:`~flexitube.dynamics.layout.Layout`) do not. With θ ≤ ``rate`` the distance of the
+  accepted iterate to the exact root is at most |δX|/(1 − θ) ≤ tol/(1 − rate).
 """
 
 from __future__ import annotations
+
+import dataclasses
+from functools import partial
 
 import jax
 from jax import lax
@@ -26,6 +38,15 @@ def _factor(F, X, lay: Layout, cyclic: bool):
     return fac, srow
 
 
+def _solve(lay, fac, srow, R):
+    return unblocks(lay, banded.solve(fac, blocks(lay, R) * srow))
+
+
+def _err_of(lay, dX):
+    e = jnp.max(jnp.abs(dX) * jnp.asarray(1.0 / lay.scale))
+    return jnp.where(jnp.isfinite(e), e, jnp.inf)
+
+
 def newton(F, X0, lay: Layout, cyclic: bool, *, tol: float, max_iter: int, refresh: int = 0):
     """Solve F(X)[0] = 0 from X0; ``F`` returns (residual, aux).
 
@@ -36,15 +57,6 @@ def newton(F, X0, lay: Layout, cyclic: bool, *, tol: float, max_iter: int, refre
     Each loop body holds one copy of F (and of the Jacobian when refreshing) to keep XLA
     compile times short.
     """
-    inv_scale = jnp.asarray(1.0 / lay.scale)
-
-    def solve(fac, srow, R):
-        return unblocks(lay, banded.solve(fac, blocks(lay, R) * srow))
-
-    def err_of(dX):
-        e = jnp.max(jnp.abs(dX) * inv_scale)
-        return jnp.where(jnp.isfinite(e), e, jnp.inf)
-
     aux_shape = jax.eval_shape(lambda X: F(X)[1], X0)
     aux0 = jax.tree.map(lambda a: jnp.zeros(a.shape, a.dtype), aux_shape)
     if not refresh:
@@ -60,15 +72,85 @@ def newton(F, X0, lay: Layout, cyclic: bool, *, tol: float, max_iter: int, refre
             fac, s = _factor(F, X, lay, cyclic)
         else:
             fac, s = fac0, s0
-        dX = solve(fac, s, R)
-        return X - dX, it + 1, err_of(dX), aux, X
+        dX = _solve(lay, fac, s, R)
+        return X - dX, it + 1, _err_of(lay, dX), aux, X
 
     _, it, err, aux, X = lax.while_loop(cond, body, (X0, 0, jnp.inf, aux0, X0))
     return X, it, err, err <= tol, aux
+
+
+@partial(jax.tree_util.register_dataclass,
+         data_fields=["factor", "srow", "valid", "jacobians"], meta_fields=[])
+@dataclasses.dataclass(frozen=True)
+class NewtonCache:
+    """A factorised, row-equilibrated Newton matrix kept between solves.
+
+    ``factor``/``srow`` from the last refresh; ``valid`` False until the first refresh;
+    ``jacobians`` counts the Jacobian evaluations so far (statistics)."""
+
+    factor: object
+    srow: jax.Array
+    valid: jax.Array
+    jacobians: jax.Array
+
+
+def empty_cache(F, X0, lay: Layout, cyclic: bool) -> NewtonCache:
+    """A cache of the right shapes for residual ``F`` (nothing is evaluated: shapes only)."""
+    shapes = jax.eval_shape(lambda X: _factor(F, X, lay, cyclic), X0)
+    fac, srow = jax.tree.map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
+    return NewtonCache(fac, srow, jnp.zeros((), bool), jnp.zeros((), jnp.int32))
+
+
+def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: float,
+                 max_iter: int, rate: float = 0.25):
+    """Chord Newton for F(X)[0] = 0 from X0 with the Newton matrix of ``cache``.
+
+    Iteration k solves J_c δX_k = F(X_k) with the cached factorisation J_c and sets
+    X_{k+1} = X_k − δX_k. The Jacobian is re-evaluated at the current iterate X_k (and δX_k
+    recomputed with it, from the same residual) when the cache is empty, or when
+    θ_k = |δX_k|/|δX_{k−1}| > ``rate`` and the next update is not expected to converge
+    (θ_k |δX_k| > tol) — i.e. when the stale matrix has become a poor approximation. After a
+    refresh the contraction is quadratic again (full Newton in the worst case).
+
+    Returns (X, iterations, last scaled update, converged, aux(X), new cache, Jacobian
+    evaluations in this solve); X and aux as in :func:`newton`.
+    """
+    aux_shape = jax.eval_shape(lambda X: F(X)[1], X0)
+    aux0 = jax.tree.map(lambda a: jnp.zeros(a.shape, a.dtype), aux_shape)
+
+    def cond(c):
+        return (c[2] > tol) & (c[1] < max_iter)
+
+    def body(c):
+        X, it, e_prev, _, _, fac, srow, nj = c
+        R, aux = F(X)
+        dX = _solve(lay, fac, srow, R)
+        e = _err_of(lay, dX)
+        theta = e / jnp.maximum(e_prev, 1e-300)
+        stale = ((it == 0) & (nj == 0) & ~cache.valid) | (e == jnp.inf) | (
+            (it > 0) & (theta > rate) & (theta * e > tol))
+
+        def refresh(_):
+            fac2, s2 = _factor(F, X, lay, cyclic)
+            dX2 = _solve(lay, fac2, s2, R)
+            return fac2, s2, dX2, _err_of(lay, dX2), nj + 1
+
+        def keep(_):
+            return fac, srow, dX, e, nj
+
+        fac, srow, dX, e, nj = lax.cond(stale, refresh, keep, None)
+        return X - dX, it + 1, e, aux, X, fac, srow, nj
+
+    init = (X0, 0, jnp.inf, aux0, X0, cache.factor, cache.srow, jnp.zeros((), jnp.int32))
+    _, it, err, aux, X, fac, srow, nj = lax.while_loop(cond, body, init)
+    ok = err <= tol
+    # a failed solve may leave a useless matrix behind: the next solve starts afresh
+    new = NewtonCache(fac, srow, (cache.valid | (nj > 0)) & ok, cache.jacobians + nj)
+    return X, it, err, ok, aux, new, nj
 
 
 def linear_solve(F, lay: Layout, cyclic: bool, X0):
     """Solve an affine F(X) = 0 exactly (one Newton step from X0); F returns the residual."""
     G = lambda X: (F(X), None)  # noqa: E731
     fac, s = _factor(G, X0, lay, cyclic)
-    return X0 - unblocks(lay, banded.solve(fac, blocks(lay, F(X0)) * s))
+    return X0 - _solve(lay, fac, s, F(X0))

@@ -91,7 +91,9 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, t_start, n_frames: int):
         f["energy_load_work"] = w["loads"]
         f["newton_iterations"] = it
         f["newton_failures"] = fails
-        return c2, (f, c)
+        # frames keep the plain state (an integrator's solver cache stays in the carry only)
+        st_plain = st.without_cache() if hasattr(st, "without_cache") else st
+        return c2, (f, (st_plain, w))
 
     carry_end, (frames, carries) = jax.lax.scan(frame_body, carry, jnp.arange(n_frames))
     last = jax.tree.map(lambda x: x[n_valid - 1], carries)
@@ -118,6 +120,8 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
         raise ParameterError("save_every", "must be an integer >= 1", save_every)
     n_frames_total = n_steps // save_every + 1
     work = {k: jnp.zeros((), dtype=jnp.float64) for k in WORK_KINDS}
+    if hasattr(integrator, "prepare"):  # e.g. room for the implicit solver's Jacobian cache
+        state0 = integrator.prepare(system, state0)
     carry = (state0, work)
     done = 0
     stats = {"steps": 0, "max_newton_iterations": 0, "newton_failures": 0, "status": "ok"}
