@@ -16,6 +16,7 @@ from flexitube.dynamics import (
     simulate,
     tube_system,
 )
+from flexitube.dynamics.linearise import perturbed_state
 from flexitube.model import ConstantArea, StrainArea, Tube
 
 A0 = 0.01
@@ -35,25 +36,93 @@ def t1_growth(tube, k, u0):
     return w.imag.max()
 
 
-@pytest.mark.parametrize("shear,J", [(1e6, 1e-7), (300.0, 2e-3)])
-def test_periodic_growth_rate_matches_dispersion(shear, J):
-    # periodic straight tube of length 1 (k = 2π), β = 0.5, u0 = 16 m/s: only the n = 1
-    # transverse wave is unstable; classical limit (stiff shear, J → 0) and geometric model
+@pytest.fixture(scope="module", params=[(1e6, 1e-7), (300.0, 2e-3)],
+                ids=["classical", "geometric"])
+def periodic_flow(request):
+    """Periodic straight tube of length 1 (k = 2π), β = 0.5, u0 = 16 m/s, N = 48: only the
+    n = 1 transverse wave is unstable; classical limit (stiff shear, J → 0) and geometric
+    model. Returns (tube, system, base state, linearisation, modes)."""
+    shear, J = request.param
     tube = Tube.create(bending_stiffness=1.0, shear_stiffness=shear, mass_per_length=0.5,
                        rotary_inertia=J, fluid_density=0.5 / A0, area_law=ConstantArea(A0))
-    u0 = 16.0
     s = tube_system(tube, 1.0, 48, topology="periodic")
-    st = initial_state(s, flow_speed=u0)
+    st = initial_state(s, flow_speed=16.0)
     lin = linearise(s, st)
-    md = modes(lin, max_frequency=2000.0)
+    return tube, s, st, lin, modes(lin, max_frequency=2000.0)
+
+
+def test_periodic_growth_rate_matches_dispersion(periodic_flow):
+    tube, s, st, lin, md = periodic_flow
+    u0 = 16.0
     g_disc = md.lam.real.max()
     g_ref = t1_growth(tube, 2 * np.pi, u0)
-    if shear > 1e5:  # validation.md §6: growth κ√((1−β)u² − κ²) in the units of §6
+    if float(tube.shear_stiffness[1]) > 1e5:  # validation.md §6: growth κ√((1−β)u² − κ²)
         beta, kap = 0.5, 2 * np.pi
         u = u0 * np.sqrt(0.5)  # u = U L √(M/EI)
         g_cl = kap * np.sqrt((1 - beta) * u**2 - kap**2) / 1.0
         assert abs(g_ref / g_cl - 1) < 1e-3
     assert abs(g_disc / g_ref - 1) < 0.01, (g_disc, g_ref)
+
+
+def _fourier_transverse(s, lin, x):
+    """|FFT| over the nodes of the transverse (y, z) node displacements of a reduced vector."""
+    nn, N = s.n_nodes, s.n_elements
+    full = np.zeros(3 * nn + 3 * N + nn, complex)
+    full[lin.free] = lin.Z @ x
+    return np.abs(np.fft.fft(full[:3 * nn].reshape(nn, 3)[:, 1:], axis=0)).sum(axis=1)
+
+
+def test_periodic_growth_rate_in_time_domain(periodic_flow):
+    """Nonlinear time integration (ImplicitMidpoint) of a small unstable wave on the periodic
+    flowing tube: the exponential growth of its n = 1 amplitude equals (T1) within 1 %.
+
+    Why the initial state also carries a stable n = 2 travelling wave of larger amplitude b:
+    a closed periodic tube with a constant flow area and a fixed period holds a fixed fluid
+    volume, so Σ|d_e| = V/A0 is fixed, and Σ|d_e| ≥ |period| with equality only for the
+    straight tube. A transverse wave of amplitude a needs the extra length a²k²L/4: started on
+    the unstable mode alone, the tube is *locked* (the mean pressure adjusts to stop the
+    growth; at a ~ 1e-8 L the constraint is even degenerate to round-off and Newton fails).
+    This is the model, not the scheme (docs/theory/discretisation.md §8). The travelling
+    n = 2 wave has a constant length and supplies the length the n = 1 wave takes while
+    a ≪ b; its effect on the n = 1 growth is O((a/b)², (bk)²) ≲ 1e-5 here. Linear modes
+    of different n do not couple, and the n = 1 Fourier amplitude of a pure growing travelling
+    wave is exactly ∝ e^{Re λ t}.
+
+    Δt: the midpoint DEL is the implicit midpoint rule on (q, p), so each linear mode
+    e^{λt} is advanced by the Cayley factor (1 + λΔt/2)/(1 − λΔt/2), i.e. the measured rate
+    is Re λ_Δt = Re log(Cayley)/Δt = Re λ (1 + O((|λ|Δt)²)); with |λ| ≈ 60 s⁻¹ and
+    Δt = 2 ms the shift from Re λ is ≈ 0.2 %, and the time-domain rate is compared with the
+    Cayley-mapped discrete eigenvalue to 1e-4 (measured ≈ 1e-5 and 3e-7) and with (T1) to 1 %."""
+    tube, s, st, lin, md = periodic_flow
+    k = int(np.argmax(md.lam.real))
+    lam = md.lam[k]
+    # reservoir: a neutral mode whose transverse shape is the n = 2 wave
+    res = None
+    for j in np.argsort(np.abs(md.lam.imag)):
+        lj = md.lam[j]
+        if abs(lj.real) < 1e-6 * abs(lj) and lj.imag > 1.0:
+            F = _fourier_transverse(s, lin, md.shapes[:, j])
+            if F[2] + F[-2] > 0.9 * F.sum():
+                res = j
+                break
+    assert res is not None
+    # amplitudes: max reduced component (rotations ≈ k × displacement) 1e-8 and 1e-3
+    st0 = perturbed_state(s, st, lin, np.stack([md.shapes[:, k], md.shapes[:, res]], 1),
+                          [lam, md.lam[res]], [1e-8, 1e-3])
+    dt = 2e-3
+    n_steps = int(round(4.0 / lam.real / dt))  # four e-foldings
+    sol = simulate(s, ImplicitMidpoint(dt), st0, t1=n_steps * dt, save_every=2)
+    assert sol.stats["newton_failures"] == 0
+    t = sol["time"]
+    c = np.fft.fft(sol["position"][:, :, 1:], axis=1)
+    amp = np.sqrt((np.abs(c[:, 1]) ** 2 + np.abs(c[:, -1]) ** 2).sum(axis=1))
+    assert amp.max() < 1e-5 * s.n_nodes  # node amplitude ≪ 1e-3 L: linear regime
+    slope, icpt = np.polyfit(t, np.log(amp), 1)
+    assert np.abs(np.log(amp) - (slope * t + icpt)).max() < 1e-3  # a clean exponential
+    lam_dt = np.log((1 + lam * dt / 2) / (1 - lam * dt / 2)) / dt
+    assert abs(slope / lam_dt.real - 1) < 1e-4, (slope, lam_dt)
+    g_ref = t1_growth(tube, 2 * np.pi, 16.0)
+    assert abs(slope / g_ref - 1) < 0.01, (slope, g_ref)
 
 
 def test_ring_with_flow_conserves_over_1e4_steps():

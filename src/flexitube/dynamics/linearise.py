@@ -184,16 +184,23 @@ def stiffness_margin(lin: LinearSystem) -> float:
 
 
 def perturbed_state(sys: TubeSystem, eq_state: State, lin: LinearSystem, vector, lam,
-                    amplitude: float) -> State:
+                    amplitude) -> State:
     """Equilibrium plus a small real multiple of the complex mode ``vector`` (reduced
     coordinates) with eigenvalue ``lam``: x = Re(a v), ẋ = Re(a λ v) — a state on the linear
-    mode, for checking growth rates and frequencies in time simulations."""
-    from flexitube.dynamics.state import initial_state
+    mode, for checking growth rates and frequencies in time simulations. ``vector`` may also
+    be a (reduced × m) array of modes with ``lam`` and ``amplitude`` of length m (a
+    superposition Σ_j Re(a_j v_j)); each mode is normalised to max |v_j| = 1 first.
 
-    v = np.asarray(vector)
-    v = v / np.abs(v).max()
-    x = lin.Z @ np.real(amplitude * v)
-    xd = lin.Z @ np.real(amplitude * lam * v)
+    The wall velocity is that of the mode; the fluid fluxes follow from continuity, and a
+    ring or periodic tube keeps the circulating flux of ``eq_state`` (its mean node flux)."""
+    from flexitube.dynamics.state import initial_state, project_velocity
+
+    V = np.asarray(vector).reshape(lin.Z.shape[1], -1)
+    lam = np.broadcast_to(np.asarray(lam, dtype=complex), (V.shape[1],))
+    amp = np.broadcast_to(np.asarray(amplitude, dtype=complex), (V.shape[1],))
+    V = V / np.abs(V).max(axis=0)
+    x = lin.Z @ np.real(V @ amp)
+    xd = lin.Z @ np.real(V @ (amp * lam))
     nn, N = sys.n_nodes, sys.n_elements
     full = np.zeros(3 * nn + 3 * N + nn)
     fulld = np.zeros_like(full)
@@ -201,8 +208,13 @@ def perturbed_state(sys: TubeSystem, eq_state: State, lin: LinearSystem, vector,
     fulld[lin.free] = xd
     t, td = _unflat(sys, jnp.asarray(full)), _unflat(sys, jnp.asarray(fulld))
     cfg = dd.retract(eq_state.config, Tangent(t.r, t.w, 0 * t.chi))
+    kw = {}
+    if sys.cyclic and sys.has_fluid:
+        # the free fluid degree of freedom of a closed tube: keep the base state's flux
+        v0, _ = project_velocity(sys, eq_state.config, eq_state.momentum, eq_state.t)
+        kw["flow_speed"] = float(jnp.mean(v0.chi)) / float(sys.tube.area_law.A0)
     return initial_state(sys, position=cfg.r, quaternion=cfg.q, velocity=td.r,
-                         angular_velocity=td.w)
+                         angular_velocity=td.w, **kw)
 
 
 @dataclasses.dataclass
