@@ -254,3 +254,47 @@ def test_banded_jacobian_matches_dense(kind):
     assert np.abs(Jb - J).max() < 1e-10 * np.abs(J).max()
     x = banded.solve(banded.factor(lo, d, up, s.cyclic), jnp.ones((n, B)))
     assert np.abs(J @ np.asarray(x).ravel() - 1).max() < 1e-8
+
+
+def test_cyclic_frames_report_flow_and_rigid_motion():
+    # uniform flow U in a ring and in a periodic tube whose period vector is tilted and
+    # shorter than L (compressed straight tube): frame_numpy reports flow speed U and volume
+    # flux A0·U on every element/node (ConstantArea: Q = A0|Γ|, so U = Φ/A0 whatever the
+    # stretch), the rigid rotation of the ring its exact node velocities W e_z × (r − c) and
+    # body angular velocities W E3; the flowing straight periodic tube is a relative
+    # equilibrium: it stays at rest, straight along the period, with the same flow
+    from flexitube.dynamics import frame_numpy
+
+    U, W, N = 1.7, 0.8, 8
+    tube = Tube.create(bending_stiffness=1.0, shear_stiffness=200.0, mass_per_length=1.0,
+                       rotary_inertia=1e-2, fluid_density=0.5 / A0,
+                       area_law=ConstantArea(A0), natural_curvature=[0.0, 0.0, 2 * np.pi])
+    s = tube_system(tube, 1.0, N, topology="ring")
+    r = np.asarray(initial_state(s).config.r)
+    v = W * np.cross([0.0, 0.0, 1.0], r - r.mean(axis=0))
+    w = np.tile([0.0, 0.0, W], (N, 1))
+    f = frame_numpy(s, initial_state(s, velocity=v, angular_velocity=w, flow_speed=U))
+    assert np.abs(f["flow_speed"] - U).max() < 1e-13 * U
+    assert np.abs(f["volume_flux"] - A0 * U).max() < 1e-13 * A0 * U
+    assert np.abs(f["velocity"] - v).max() < 1e-13 * W
+    assert np.abs(f["angular_velocity"] - w).max() < 1e-13 * W
+
+    tube = Tube.create(bending_stiffness=1.0, shear_stiffness=200.0, mass_per_length=1.0,
+                       rotary_inertia=1e-2, fluid_density=0.5 / A0, area_law=ConstantArea(A0))
+    D = 0.9 * np.array([0.6, 0.0, 0.8])
+    s = tube_system(tube, 1.0, N, topology="periodic", period_vector=D)
+    assert np.allclose(s.period_vector, D)
+    st = initial_state(s, flow_speed=U)
+    r0 = np.asarray(st.config.r)
+    assert np.allclose(r0[1] - r0[0], D / N) and np.allclose(r0[-1] + D / N - r0[0], D)
+    sol = simulate(s, ImplicitMidpoint(1e-2), st, t1=0.2, save_every=5)
+    assert np.abs(sol["flow_speed"] - U).max() < 1e-12 * U
+    assert np.abs(sol["volume_flux"] - A0 * U).max() < 1e-12 * A0 * U
+    assert np.abs(sol["position"] - r0).max() < 1e-12
+    assert np.abs(sol["velocity"]).max() < 1e-10
+    np.testing.assert_allclose(sol["strain_Gamma"][..., 0], 0.9, rtol=1e-12)
+    # a translating periodic tube: the node velocities are reported as given
+    vt = np.tile([0.3, -0.2, 0.1], (N, 1))
+    f = frame_numpy(s, initial_state(s, velocity=vt, flow_speed=U))
+    assert np.abs(f["velocity"] - vt).max() < 1e-13
+    assert np.abs(f["flow_speed"] - U).max() < 1e-13 * U

@@ -47,7 +47,8 @@ class State:
 
 
 def reference_config(sys: TubeSystem) -> Config:
-    """Straight tube along +x (open, periodic) or a stress-free-chord circle (ring)."""
+    """Straight tube along +x (open), straight along the period vector with nodes
+    i·period/N (periodic), or a stress-free-chord circle (ring)."""
     N, nn = sys.n_elements, sys.n_nodes
     ds = float(sys.length) / N
     if sys.topology == "ring":
@@ -56,6 +57,14 @@ def reference_config(sys: TubeSystem) -> Config:
         r = np.stack([R * np.sin(phi), R * (1 - np.cos(phi)), 0 * phi], axis=1)
         ang = 2 * np.pi * (np.arange(N) + 0.5) / N
         q = np.stack([np.cos(ang / 2), 0 * ang, 0 * ang, np.sin(ang / 2)], axis=1)
+    elif sys.topology == "periodic":
+        D = np.asarray(sys.period_vector, dtype=float)
+        r = np.arange(nn)[:, None] * D[None, :] / N
+        d = D / np.linalg.norm(D)
+        # the rotation taking E1 = e_x to d (half-angle quaternion; π about e_z if d = −e_x)
+        c = 1.0 + d[0]
+        qd = np.array([c, 0.0, -d[2], d[1]]) if c > 1e-12 else np.array([0.0, 0, 0, 1.0])
+        q = np.tile(qd / np.linalg.norm(qd), (N, 1))
     else:
         r = np.zeros((nn, 3))
         r[:, 0] = np.arange(nn) * ds

@@ -184,7 +184,7 @@ def point_moment(index: int, moment=None, function: Callable | None = None) -> P
 
 _DATA = ["tube", "length", "outlet_pressure", "gravity", "kv_bending", "kv_shear",
          "drag", "drag_rotational", "loads", "inflow", "frame_left", "frame_right",
-         "load_factor", "inflow_factor"]
+         "load_factor", "inflow_factor", "period"]
 _META = ["n_elements", "topology", "left", "right", "has_fluid", "area_uses_curvature",
          "open_flow", "has_kv", "nonconservative", "lumped_mass"]
 
@@ -197,8 +197,8 @@ class TubeSystem:
     Build with :func:`tube_system` (validated). Fields (SI):
 
     * ``tube`` -- :class:`flexitube.model.Tube` properties per unit length;
-    * ``topology`` -- ``"open"`` (two ends), ``"periodic"`` (straight, period ``length``
-      along x) or ``"ring"`` (closed loop);
+    * ``topology`` -- ``"open"`` (two ends), ``"periodic"`` (node N is node 0 shifted by
+      the period vector ``period``, default ``length``·e_x) or ``"ring"`` (closed loop);
     * ``left``, ``right`` -- :class:`End` supports at s = 0 and s = L (open tubes);
     * ``inflow`` -- :class:`Inflow` at s = 0 with a free discharging outlet at s = L, or
       ``None`` (closed ends, no through-flow);
@@ -231,6 +231,7 @@ class TubeSystem:
     frame_right: jax.Array
     load_factor: float
     inflow_factor: float
+    period: jax.Array
     has_fluid: bool
     area_uses_curvature: bool
     open_flow: bool
@@ -254,9 +255,10 @@ class TubeSystem:
 
     @property
     def period_vector(self):
-        """Position of node N minus node 0 for cyclic topologies (m)."""
+        """Position of node N minus node 0 for cyclic topologies (m): the system's ``period``
+        for periodic tubes (set by :func:`tube_system`), 0 for rings (and open tubes)."""
         if self.topology == "periodic":
-            return jnp.array([1.0, 0.0, 0.0]) * self.length
+            return self.period
         return jnp.zeros(3)
 
     def s_node(self) -> np.ndarray:
@@ -302,15 +304,18 @@ def tube_system(
     drag_rotational: float = 0.0,
     loads=(),
     lumped_mass: bool = False,
+    period_vector=None,
 ) -> TubeSystem:
     """Validated constructor of :class:`TubeSystem` (all values SI; see its table).
 
     ``kelvin_voigt`` is one retardation time α (s) for all strains or a pair
     (α_bending/torsion, α_shear/axial). ``lumped_mass`` samples the kinetic densities at the
     nodes (diagonal mass, needed by :class:`~flexitube.dynamics.explicit.ExplicitVerlet`)
-    instead of the consistent two-point Gauss rule. The reference configuration is straight along +x
-    (open, periodic) or a circle in the x–y plane (ring); clamped ends keep the reference
-    frame unless ``End.frame`` is given.
+    instead of the consistent two-point Gauss rule. ``period_vector`` (m, periodic tubes only):
+    node N = node 0 + period_vector; default ``length``·e_x (|period_vector| ≠ ``length``
+    makes the straight reference state stretched or compressed). The reference configuration
+    is straight along +x (open), along the period vector (periodic) or a circle in the x–y
+    plane (ring); clamped ends keep the reference frame unless ``End.frame`` is given.
     """
     if not isinstance(tube, Tube):
         raise ParameterError("tube", "must be a flexitube.Tube", type(tube).__name__)
@@ -350,6 +355,16 @@ def tube_system(
                     ("drag_rotational", drag_rotational)):
         if not float(v) >= 0:
             raise ParameterError(name, "must be >= 0", v)
+    if period_vector is None:
+        period = jnp.array([length, 0.0, 0.0])
+    else:
+        if topology != "periodic":
+            raise ParameterError("period_vector", "only for topology='periodic'",
+                                 period_vector)
+        period = jnp.asarray(period_vector, dtype=float)
+        if period.shape != (3,) or not float(jnp.linalg.norm(period)) > 0:
+            raise ParameterError("period_vector", "must be a non-zero 3-vector (m)",
+                                 period_vector)
     loads = tuple(loads)
     for ld in loads:
         if not isinstance(ld, PointLoad):
@@ -377,6 +392,7 @@ def tube_system(
         frame_right=jnp.asarray(right.frame or ident, dtype=float),
         load_factor=1.0,
         inflow_factor=1.0,
+        period=period,
         has_fluid=bool(has_fluid),
         area_uses_curvature=bool(curv),
         open_flow=inflow is not None,
