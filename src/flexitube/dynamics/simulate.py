@@ -4,6 +4,13 @@ Each chunk is one compiled call running ``chunk_frames`` saved frames of ``save_
 in a nested ``lax.scan`` (no Python work per step). After each chunk the frames (NumPy, the
 names of docs/dev/results-contract.md) are handed to ``callback`` or yielded by
 :func:`iter_simulate`, so a run that dies keeps what was already written.
+
+Well-posedness watch (issue 3, docs/theory/discretisation.md §8.1): when the flow area depends
+on the curvature, every step also evaluates the effective bending stiffness
+K_eff = EI − p|Γ|∂²A/∂κ² of every element (:mod:`flexitube.dynamics.wellposed`, inside the
+compiled loop); the first time it turns negative is reported with the frames, and the run
+stops after that chunk with ``stats["status"]`` = a one-line "ill-posed …" message (frames
+after that instant are not returned) instead of blowing up at the grid scale.
 """
 
 from __future__ import annotations
@@ -39,7 +46,28 @@ class Solution:
         return self.frames[name]
 
 
-def _one_step(sys, integ, carry):
+def _watch(sys):
+    """Whether the well-posedness check applies (static): fluid and a curvature-dependent
+    flow area."""
+    return bool(sys.has_fluid and sys.area_uses_curvature)
+
+
+def _margin_event(sys, state, mu):
+    """(min K_eff (N m²), t, element, p (Pa)) of the state at t_k with its pressure μ_k."""
+    from flexitube.dynamics.wellposed import discrete_margin
+
+    m = discrete_margin(sys, state.config, mu)
+    e = jnp.argmin(m)
+    return m[e], state.t, e, -mu[e]
+
+
+def _merge_event(ev, new):
+    """Keep the first event with K < 0 (``ev`` already negative wins)."""
+    take = (ev[0] >= 0) & (new[0] < 0)
+    return tuple(jnp.where(take, b, a) for a, b in zip(ev, new, strict=True))
+
+
+def _one_step(sys, integ, carry, watch=False):
     state, work = carry
     new, info = integ.step(sys, state)
     w = dict(work)
@@ -56,31 +84,38 @@ def _one_step(sys, integ, carry):
     half = jnp.zeros(())
     if sys.has_fluid and sys.open_flow:
         half = 0.5 * info["inlet_reaction"] * inflow_flux(sys, state.t) * integ.dt
-    return (new, w), (info["mu"], half), stats
+    if watch:
+        ev = _margin_event(sys, state, info["mu"])
+    else:
+        ev = _no_event()
+    return (new, w), (info["mu"], half, ev), stats
 
 
-def _run_chunk(sys, integ, carry, n_valid, save_every, t_start, n_frames: int):
+def _run_chunk(sys, integ, carry, n_valid, save_every, t_start, n_frames: int,
+               watch: bool = False):
     """``n_frames`` (static) frames, of which the first ``n_valid`` are computed; each frame
     advances ``save_every`` (traced) steps. Static chunk sizes → one compile per system
     structure, whatever the run length or saving interval."""
 
     def frame_body(c, k):
         def active(c):
-            c1, (mu, half), (it, ok) = _one_step(sys, integ, c)
+            c1, (mu, half, ev), (it, ok) = _one_step(sys, integ, c, watch)
+            ev = _merge_event(_no_event(), ev)
 
             def inner(_, acc):
-                cc, it_max, fails = acc
-                cc2, _, (it2, ok2) = _one_step(sys, integ, cc)
-                return cc2, jnp.maximum(it_max, it2), fails + (~ok2)
+                cc, it_max, fails, ev_ = acc
+                cc2, (_, _, ev2), (it2, ok2) = _one_step(sys, integ, cc, watch)
+                return cc2, jnp.maximum(it_max, it2), fails + (~ok2), _merge_event(ev_, ev2)
 
-            c2, it, fails = jax.lax.fori_loop(1, save_every, inner,
-                                              (c1, it, (~ok).astype(int)))
-            return c2, mu, half, it, fails
+            c2, it, fails, ev = jax.lax.fori_loop(1, save_every, inner,
+                                                  (c1, it, (~ok).astype(int), ev))
+            return c2, mu, half, it, fails, ev
 
         def idle(c):
-            return c, c[0].mu, jnp.zeros(()), jnp.zeros((), int), jnp.zeros((), int)
+            return (c, c[0].mu, jnp.zeros(()), jnp.zeros((), int), jnp.zeros((), int),
+                    _no_event())
 
-        c2, mu, half, it, fails = jax.lax.cond(k < n_valid, active, idle, c)
+        c2, mu, half, it, fails, ev = jax.lax.cond(k < n_valid, active, idle, c)
         st, w = c
         f = frame(sys, st, mu)
         # the inlet reaction at t_k is an impulse over [t_k − Δt/2, t_k + Δt/2]: its first
@@ -91,6 +126,16 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, t_start, n_frames: int):
         f["energy_load_work"] = w["loads"]
         f["newton_iterations"] = it
         f["newton_failures"] = fails
+        # first step of this frame interval with K_eff < 0 (inf/−1 if none)
+        f["illposed_margin"], f["illposed_time"], f["illposed_element"], \
+            f["illposed_pressure"] = ev
+        if watch:
+            # explicit pressure-couple frequency of the frame's state (step limit Δt ω_p < 2)
+            from flexitube.dynamics.wellposed import pressure_couple_frequency
+
+            f["pressure_couple_omega"] = pressure_couple_frequency(sys, st.config, mu)
+        else:
+            f["pressure_couple_omega"] = jnp.zeros(())
         # frames keep the plain state (an integrator's solver cache stays in the carry only)
         st_plain = st.without_cache() if hasattr(st, "without_cache") else st
         return c2, (f, (st_plain, w))
@@ -100,15 +145,24 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, t_start, n_frames: int):
     return carry_end, last, frames
 
 
-_run_chunk_jit = jax.jit(_run_chunk, static_argnums=(6,))
+def _no_event():
+    """(K_min, t, element, p) of "no K_eff < 0 seen"."""
+    return (jnp.asarray(jnp.inf), jnp.asarray(jnp.inf), jnp.asarray(-1),
+            jnp.asarray(jnp.nan))
+
+
+_run_chunk_jit = jax.jit(_run_chunk, static_argnums=(6, 7))
 
 
 def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
-                  save_every: int = 1, chunk_frames: int = 64) -> Iterator[dict]:
+                  save_every: int = 1, chunk_frames: int = 64,
+                  check_wellposed: bool = True) -> Iterator[dict]:
     """Generator of frame chunks (dict of NumPy arrays, leading axis = frame) from
     ``state0.t`` to ``t1`` (s), one frame every ``save_every`` steps (the first frame is the
     initial state). The generator's return value (``StopIteration.value``) is the final
-    :class:`State` at t1 and the run statistics."""
+    :class:`State` at t1 and the run statistics. ``check_wellposed`` (default on; only
+    active when the flow area depends on the curvature) stops the run with an "ill-posed …"
+    or "time step too large …" status (module docstring)."""
     if hasattr(integrator, "check"):
         integrator.check(system)
     dt = float(integrator.dt)
@@ -119,6 +173,7 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
     if save_every < 1:
         raise ParameterError("save_every", "must be an integer >= 1", save_every)
     n_frames_total = n_steps // save_every + 1
+    watch = bool(check_wellposed) and _watch(system)
     work = {k: jnp.zeros((), dtype=jnp.float64) for k in WORK_KINDS}
     if hasattr(integrator, "prepare"):  # e.g. room for the implicit solver's Jacobian cache
         state0 = integrator.prepare(system, state0)
@@ -129,7 +184,7 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
     while done < n_frames_total:
         nf = min(chunk_frames, n_frames_total - done)
         carry_end, last, frames = _run_chunk_jit(system, integrator, carry, nf, save_every,
-                                                 t0, chunk_frames)
+                                                 t0, chunk_frames, watch)
         frames = {k: np.asarray(v)[:nf] for k, v in frames.items()}
         done += nf
         # the chunk ran save_every steps past its last frame; keep going from there unless
@@ -140,6 +195,14 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
         stats["max_newton_iterations"] = max(stats["max_newton_iterations"],
                                              int(frames["newton_iterations"].max()))
         stats["newton_failures"] += int(frames["newton_failures"].sum())
+        event = _first_event(system, frames, dt) if watch else None
+        if event is not None:
+            # stop at the first ill-posed / step-unstable instant: later frames are not physics
+            k, stats["status"] = event
+            frames = {n: v[: k + 1] for n, v in frames.items()}
+            stats["steps"] = (done - nf + k) * save_every
+            yield frames
+            break
         ok = np.isfinite(frames["position"]).all()
         yield frames
         if not ok:
@@ -148,16 +211,57 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
     return final, stats
 
 
+def _first_event(system: TubeSystem, frames: dict, dt: float):
+    """(frame index, status message) of the first frame with K_eff < 0 during its steps or
+    with Δt ω_p ≥ 2 at its state; ``None`` if neither (only frames with a finite state)."""
+    from flexitube.dynamics.wellposed import time_step_message
+
+    finite = np.isfinite(frames["position"]).all(axis=tuple(range(1, frames["position"].ndim)))
+    n_ok = int(np.argmin(finite)) if not finite.all() else len(finite)
+    bad = np.flatnonzero(frames["illposed_element"][:n_ok] >= 0)
+    fast = np.flatnonzero(frames["pressure_couple_omega"][:n_ok] * dt >= 2.0)
+    kb = int(bad[0]) if bad.size else None
+    kt = int(fast[0]) if fast.size else None
+    if kt is not None and (kb is None or kt <= kb):
+        t = float(frames["time"][kt])
+        msg = time_step_message(system, omega=float(frames["pressure_couple_omega"][kt]),
+                                dt=dt, t=t, p_max=float(np.max(frames["pressure"][kt])),
+                                flow_speed=_flow_speed(system, t))
+        return kt, msg
+    if kb is not None:
+        return kb, _illposed_status(system, frames, kb)
+    return None
+
+
+def _flow_speed(system: TubeSystem, t: float):
+    if not system.open_flow:
+        return None
+    return float(inflow_flux(system, t)) / float(system.tube.area_law.A0)
+
+
+def _illposed_status(system: TubeSystem, frames: dict, k: int) -> str:
+    from flexitube.dynamics.wellposed import ill_posed_message
+
+    t = float(frames["illposed_time"][k])
+    e = int(frames["illposed_element"][k])
+    speed = _flow_speed(system, t)
+    return ill_posed_message(system.tube, K=float(frames["illposed_margin"][k]),
+                             s=float(system.s_element()[e]), t=t,
+                             p=float(frames["illposed_pressure"][k]), flow_speed=speed)
+
+
 def simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
              save_every: int = 1, callback: Callable[[dict], None] | None = None,
-             chunk_frames: int = 64, throw: bool = True) -> Solution:
+             chunk_frames: int = 64, throw: bool = True,
+             check_wellposed: bool = True) -> Solution:
     """Integrate ``system`` from ``state0`` to ``t1`` (s) with ``integrator``
     (:class:`~flexitube.dynamics.implicit.ImplicitMidpoint` or
     :class:`~flexitube.dynamics.explicit.ExplicitVerlet`), saving every ``save_every``
     steps. ``callback(frames)`` receives each chunk (NumPy dict) as soon as it is computed.
-    Raises ``RuntimeError`` on a non-finite state if ``throw``."""
+    Raises ``RuntimeError`` on a non-finite state, or an ill-posed / step-unstable one
+    (``check_wellposed``, see :func:`iter_simulate`), if ``throw``."""
     gen = iter_simulate(system, integrator, state0, t1=t1, save_every=save_every,
-                        chunk_frames=chunk_frames)
+                        chunk_frames=chunk_frames, check_wellposed=check_wellposed)
     chunks = []
     while True:
         try:
