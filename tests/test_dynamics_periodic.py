@@ -125,12 +125,20 @@ def test_periodic_growth_rate_in_time_domain(periodic_flow):
     assert abs(slope / g_ref - 1) < 0.01, (slope, g_ref)
 
 
-def test_ring_with_flow_conserves_over_1e4_steps():
-    # closed ring with flow (constant flow area), perturbed: conservative. (Rings whose
-    # area depends on the strains drift in energy: docs/theory/discretisation.md §8.)
+@pytest.mark.parametrize("law,dt,t1", [
+    (ConstantArea(A0), 5e-3, 50.0),
+    (StrainArea(A0, a_stretch=-0.5, a_curvature=-0.005), 2.5e-3, 5.0),
+], ids=["constant-area", "strain-area"])
+def test_ring_with_flow_conserves_over_1e4_steps(law, dt, t1):
+    # closed ring with flow, perturbed: conservative. Constant area: 1e4 steps of 5 ms.
+    # Strain-dependent area (a_Γ, a_κ ≠ 0, K_eff > 0 throughout): 2000 steps of 2.5 ms. At
+    # 5 ms the strain-dependent ring drifts (0.2 % → 0.4 % over 10 s), which this criterion
+    # catches: the area law couples the fast axial/shear modes (≈ 400 rad/s at N = 12, ωΔt ≈ 2
+    # at 5 ms) to the flow, and a symplectic step that does not resolve them only keeps the
+    # energy bounded once ωΔt ≲ 1 (docs/theory/discretisation.md §8). Short-time energy
+    # errors are O(Δt²) (measured 3.0e-5, 7.6e-6, 1.9e-6 at Δt = 1, 0.5, 0.25 ms over 0.1 s).
     tube = Tube.create(bending_stiffness=1.0, shear_stiffness=200.0, mass_per_length=1.0,
-                       rotary_inertia=1e-2, fluid_density=0.5 / A0,
-                       area_law=ConstantArea(A0),
+                       rotary_inertia=1e-2, fluid_density=0.5 / A0, area_law=law,
                        natural_curvature=[0.0, 0.0, 2 * np.pi])
     N = 12
     s = tube_system(tube, 1.0, N, topology="ring")
@@ -141,7 +149,8 @@ def test_ring_with_flow_conserves_over_1e4_steps():
     v = np.zeros_like(r)
     v[:, 0] = 0.05 * np.cos(3 * phi)
     st = initial_state(s, position=r, velocity=v, flow_speed=1.0)
-    sol = simulate(s, ImplicitMidpoint(5e-3), st, t1=50.0, save_every=100)
+    n_steps = int(round(t1 / dt))
+    sol = simulate(s, ImplicitMidpoint(dt), st, t1=t1, save_every=n_steps // 100)
     assert sol.stats["newton_failures"] == 0 and len(sol["time"]) == 101
     E = sol["energy_total"]
     dE = np.abs(E - E[0]) / E[0]
