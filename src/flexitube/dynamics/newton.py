@@ -19,6 +19,7 @@ factorised by block cyclic reduction (:func:`flexitube.dynamics.banded.factor`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 from functools import partial
 
 import jax
@@ -94,10 +95,25 @@ class NewtonCache:
     jacobians: jax.Array
 
 
+@functools.lru_cache(maxsize=128)
+def _factor_shapes(n_blocks: int, block: int, cyclic: bool, dtype):
+    """Shapes of :func:`banded.factor` for ``n_blocks`` blocks of size ``block`` (traces
+    only the cyclic reduction on abstract arrays; cached per size)."""
+    blk = jax.ShapeDtypeStruct((n_blocks, block, block), dtype)
+    return jax.eval_shape(lambda lo, d, up: banded.factor(lo, d, up, cyclic), blk, blk, blk)
+
+
 def empty_cache(F, X0, lay: Layout, cyclic: bool) -> NewtonCache:
-    """A cache of the right shapes for residual ``F`` (nothing is evaluated: shapes only)."""
-    shapes = jax.eval_shape(lambda X: _factor(F, X, lay, cyclic), X0)
-    fac, srow = jax.tree.map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
+    """A cache of the right shapes for residual ``F`` (nothing is evaluated: shapes only).
+
+    The shapes depend only on the layout (n_blocks, block size), the topology and the dtype
+    of ``X0`` — ``F`` (same shape and dtype as ``X0``) is not traced: tracing the Jacobian of
+    the residual (second-order autodiff) just for its shapes cost ≈ 1–4 s of Python per
+    :func:`~flexitube.dynamics.simulate.simulate` call."""
+    dtype = jnp.result_type(X0)
+    shapes = _factor_shapes(lay.n_blocks, lay.block, bool(cyclic), dtype)
+    fac = jax.tree.map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
+    srow = jnp.zeros((lay.n_blocks, lay.block), dtype)
     return NewtonCache(fac, srow, jnp.zeros((), bool), jnp.zeros((), jnp.int32))
 
 
