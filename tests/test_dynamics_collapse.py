@@ -164,3 +164,42 @@ def test_run_entering_the_ill_posed_region_fails_with_the_reason(tmp_path, monke
             assert "use dt < " in line
         # stopped at once, every saved state finite
         assert np.isfinite(ds["position"].values).all() and ds.sizes["time"] <= 2
+
+
+@pytest.mark.slow
+def test_implicit_step_is_unstable_exactly_beyond_the_pressure_couple_limit():
+    # Pressurised hose (+100 kPa, a_κ < 0: K_eff = 2.5 EI, physically well posed), 8
+    # elements. ω_p from the power iteration equals the dense λ_max; the implicit step
+    # (pressure couple at the time node) keeps the curvature bounded for Δt = 0.9·2/ω_p
+    # and blows up at the grid scale within 300 steps for Δt = 1.1·2/ω_p
+    # (docs/theory/discretisation.md §8.2). Check off: this is what the check prevents.
+    from flexitube.case import build
+    from flexitube.case.case import Case
+    from flexitube.dynamics.simulate import simulate
+    from flexitube.dynamics.wellposed import (
+        pressure_couple_frequency,
+        pressure_couple_frequency_dense,
+    )
+
+    def hose(dt):
+        c = Case.from_string(HOSE.format(what="step", p_out=1.0e5, dt=dt, duration=0.1))
+        s = build.system(c)
+        return s, build.integrator(c, s), build.initial_state(c, s)
+
+    s, _, st0 = hose(1e-3)
+    w = float(pressure_couple_frequency(s, st0.config, st0.mu))
+    assert w == pytest.approx(pressure_couple_frequency_dense(s, st0.config, st0.mu),
+                              rel=1e-6)
+    # interior estimate √(2|a_κ|A0 p/(JΔs²)) = 596 rad/s; the clamp's half joint raises it
+    J = float(s.tube.rotary_inertia[2])
+    w_int = math.sqrt(2 * abs(AK) * A0 * 1.0e5 / (J * float(s.ds) ** 2))
+    assert 1.0 < w / w_int < 1.5
+    peak = {}
+    for f in (0.9, 1.1):
+        s, integ, st0 = hose(f * 2.0 / w)
+        sol = simulate(s, integ, st0, t1=300 * float(integ.dt), save_every=10,
+                       chunk_frames=31, throw=False, check_wellposed=False)
+        k = np.abs(sol.frames["strain_Omega"][..., 1:]).max(axis=(1, 2))
+        peak[f] = k.max() / k[0] if np.isfinite(k).all() else np.inf
+    # curvature relative to the initial perturbation's: bounded vs blown up
+    assert peak[0.9] < 3.0 and peak[1.1] == np.inf, peak

@@ -203,10 +203,22 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
             stats["steps"] = (done - nf + k) * save_every
             yield frames
             break
+        if watch:
+            w = frames["pressure_couple_omega"]
+            w = w[np.isfinite(w)]
+            if w.size:
+                stats["max_dt_omega_p"] = max(stats.get("max_dt_omega_p", 0.0),
+                                              float(w.max()) * dt)
         ok = np.isfinite(frames["position"]).all()
         yield frames
         if not ok:
             stats["status"] = "diverged (non-finite state)"
+            if watch:
+                # the step limit is checked at saved frames only: a blow-up between frames
+                stats["status"] += (f"; largest dt*omega_p at the saved frames "
+                                    f"{stats.get('max_dt_omega_p', 0.0):.3g} (the implicit "
+                                    f"step needs < 2 between frames too: save more often or "
+                                    f"reduce dt; docs/theory/discretisation.md §8.2)")
             break
     return final, stats
 

@@ -92,8 +92,8 @@ def critical_pressure(tube) -> float:
 
 def critical_curvature_coefficient(tube, p: float) -> float:
     """a_κ* = EI/(2 A0 p) (m²): the curvature coefficient at which a straight tube at gauge
-    pressure ``p`` (Pa) loses short-wave well-posedness (|a_κ| below |a_κ*| is well posed when
-    a_κ p < 0 ... i.e. for a_κ < 0 and p < 0 need |a_κ| < EI/(2A0|p|))."""
+    pressure ``p`` (Pa) loses short-wave well-posedness; K_eff > 0 iff a_κ p < EI/(2 A0), i.e.
+    under suction (p < 0) an ovalising law (a_κ < 0) needs |a_κ| < EI/(2 A0 |p|)."""
     A0 = float(tube.area_law.A0)
     EI = float(min(tube.bending_stiffness[1], tube.bending_stiffness[2]))
     return EI / (2.0 * A0 * p) if p != 0 else float("inf")
