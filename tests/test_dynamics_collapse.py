@@ -5,8 +5,10 @@ is a bending stiffness, K_eff = EI − 2 a_κ A0 p (docs/theory/discretisation.m
   exactly where K_eff of its longest wave vanishes; in the discrete model the element area
   sees the joint curvatures averaged over two joints, so a wave of wavenumber k feels
   K_d(k) = EI − 2 a_κ A0 p0 cos²(kΔs/2) and the threshold is p0 = p*/cos²(π/N), which tends
-  to the continuum p* = EI/(2 a_κ A0) at second order. Beyond it growth rates increase with N
-  (ill-posed). The flow speed alone (p0 = 0) has no effect, even at ρA0U²|a_κ| = 2 EI.
+  to the continuum p* = EI/(2 a_κ A0) at second order (bisection of the growth rate: 1.0717 p*
+  at N = 12, 1.0172 p* at N = 24, against 1.0718 and 1.0173). Beyond it growth rates
+  increase with N (ill-posed). The flow speed alone (p0 = 0) has no effect, even at
+  ρA0U²|a_κ| = 2 EI.
 * A simulation entering the ill-posed region stops with a one-line message.
 """
 
