@@ -35,7 +35,7 @@ def colour_classes(n_blocks: int) -> np.ndarray:
     return cls
 
 
-def jacobian_blocks(fun, X, cyclic: bool):
+def jacobian_blocks(fun, X, cyclic: bool, *, has_aux: bool = False):
     """Blocks (lower, diag, upper) of the Jacobian of ``fun`` at ``X`` (shape (n, B)).
 
     ``fun`` maps (n, B) → (n, B) and row block k may depend only on blocks k−1, k, k+1
@@ -43,6 +43,9 @@ def jacobian_blocks(fun, X, cyclic: bool):
     ``diag[k] = ∂f_k/∂X_k``, ``upper[k] = ∂f_k/∂X_{k+1}`` (zero beyond the ends if not cyclic).
 
     One linearisation of ``fun`` (``jax.linearize``) is applied to the 3B colour seeds.
+    With ``has_aux`` ``fun`` returns (value, aux) and the result is
+    ((lower, diag, upper), value, aux): the residual comes with its Jacobian, so a Newton
+    iteration that refreshes the Jacobian holds one copy of the residual, not two.
     """
     n, B = X.shape
     cls = colour_classes(n)
@@ -50,7 +53,10 @@ def jacobian_blocks(fun, X, cyclic: bool):
     colour = cls[:, None] * B + np.arange(B)[None, :]  # (n, B)
     seeds = (colour[None, :, :] == np.arange(ncls * B)[:, None, None]).astype(float)
     seeds = jnp.asarray(seeds)
-    _, lin = jax.linearize(fun, X)
+    if has_aux:
+        val, lin, aux = jax.linearize(fun, X, has_aux=True)
+    else:
+        _, lin = jax.linearize(fun, X)
     Y = jax.vmap(lin)(seeds)  # (ncol, n, B)
     k = np.arange(n)
 
@@ -65,6 +71,8 @@ def jacobian_blocks(fun, X, cyclic: bool):
     if not cyclic:
         lower = lower.at[0].set(0.0)
         upper = upper.at[-1].set(0.0)
+    if has_aux:
+        return (lower, diag, upper), val, aux
     return lower, diag, upper
 
 

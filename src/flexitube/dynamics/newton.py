@@ -30,12 +30,19 @@ from flexitube.dynamics import banded
 from flexitube.dynamics.layout import Layout, blocks, unblocks
 
 
-def _factor(F, X, lay: Layout, cyclic: bool):
-    fb = lambda Xb: blocks(lay, F(unblocks(lay, Xb))[0])  # noqa: E731
-    lo, d, up = banded.jacobian_blocks(fb, blocks(lay, X), cyclic)
+def _factor(F, X, lay: Layout, cyclic: bool, with_value: bool = False):
+    """Row-equilibrated factorised Jacobian of F at X: (factor, srow), and with
+    ``with_value`` also F(X) = (residual, aux) from the same linearisation."""
+    def fb(Xb):
+        R, aux = F(unblocks(lay, Xb))
+        return blocks(lay, R), aux
+
+    (lo, d, up), Rb, aux = banded.jacobian_blocks(fb, blocks(lay, X), cyclic, has_aux=True)
     rmax = jnp.maximum(jnp.max(jnp.abs(jnp.concatenate([lo, d, up], axis=2)), axis=2), 1e-300)
     srow = 1.0 / rmax  # (n_blocks, B)
     fac = banded.factor(lo * srow[..., None], d * srow[..., None], up * srow[..., None], cyclic)
+    if with_value:
+        return fac, srow, unblocks(lay, Rb), aux
     return fac, srow
 
 
@@ -68,10 +75,10 @@ def newton(F, X0, lay: Layout, cyclic: bool, *, tol: float, max_iter: int, refre
 
     def body(c):
         X, it, _, _, _ = c
-        R, aux = F(X)
-        if refresh:
-            fac, s = _factor(F, X, lay, cyclic)
+        if refresh:  # residual and Jacobian from one linearisation (one copy of F)
+            fac, s, R, aux = _factor(F, X, lay, cyclic, with_value=True)
         else:
+            R, aux = F(X)
             fac, s = fac0, s0
         dX = _solve(lay, fac, s, R)
         return X - dX, it + 1, _err_of(lay, dX), aux, X
