@@ -307,3 +307,37 @@ def test_cyclic_frames_report_flow_and_rigid_motion():
     f = frame_numpy(s, initial_state(s, velocity=vt, flow_speed=U))
     assert np.abs(f["velocity"] - vt).max() < 1e-13
     assert np.abs(f["flow_speed"] - U).max() < 1e-13 * U
+
+
+def test_ring_initial_velocity_is_made_consistent_with_the_closed_volume():
+    # a radially breathing ring with a stretch-dependent area would change the total tube
+    # volume, which the incompressible fluid of a closed ring forbids: initial_state projects
+    # the velocity onto the constraint, so that the reported fluxes satisfy discrete
+    # continuity Φ_{e+1} − Φ_e = −V̇_e on every element, the wrap-around one included
+    import jax
+
+    from flexitube.dynamics import discrete as dd
+    from flexitube.dynamics import frame_numpy
+
+    tube = Tube.create(bending_stiffness=1.0, shear_stiffness=200.0, mass_per_length=1.0,
+                       rotary_inertia=1e-2, fluid_density=0.5 / A0,
+                       area_law=StrainArea(A0, a_stretch=-0.5),
+                       natural_curvature=[0.0, 0.0, 2 * np.pi])
+    N = 8
+    s = tube_system(tube, 1.0, N, topology="ring")
+    cfg = initial_state(s).config
+    r = np.asarray(cfg.r)
+    er = r - r.mean(axis=0)
+    er /= np.linalg.norm(er, axis=1, keepdims=True)
+    phi = 2 * np.pi * np.arange(N) / N
+    v = 0.1 * er + 0.05 * np.sin(2 * phi)[:, None] * er
+    st = initial_state(s, velocity=v, flow_speed=1.0)
+    f = frame_numpy(s, st)
+    wall = dd.Tangent(jax.numpy.asarray(f["velocity"]), jax.numpy.asarray(f["angular_velocity"]),
+                      jax.numpy.zeros(N))
+    Vdot = np.asarray(jax.jvp(lambda e: dd.geometric_volumes(s, dd.retract(st.config, e)),
+                              (dd.zeros_like_tangent(st.config),), (wall,))[1])
+    Phi = f["volume_flux"]
+    assert np.abs(np.roll(Phi, -1) - Phi + Vdot).max() < 1e-12 * A0
+    assert abs(Vdot.sum()) < 1e-14 * A0  # the total volume is kept
+    assert np.abs(Vdot).max() > 1e-3 * A0  # the n = 2 part of the breathing is kept

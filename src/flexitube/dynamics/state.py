@@ -137,6 +137,9 @@ def initial_state(sys: TubeSystem, *, position=None, quaternion=None, velocity=N
     configuration at rest. The fluid fills the tube (V_ref = A|Γ|Δs, constraint exact) and
     its node fluxes follow from continuity with the prescribed inflow; for periodic/ring
     tubes ``flow_speed`` (m/s) sets the mean flux A0·U (the free fluid degree of freedom).
+    With fluid the velocities are then projected onto the constraint (RATTLE projection,
+    :func:`project_velocity`): velocities that satisfy it are kept exactly; a wall velocity
+    that would change the total volume of a closed (ring/periodic) tube is corrected.
     """
     ref = reference_config(sys)
     r = ref.r if position is None else jnp.asarray(position, dtype=float)
@@ -163,8 +166,12 @@ def initial_state(sys: TubeSystem, *, position=None, quaternion=None, velocity=N
         vc = jnp.zeros(sys.n_nodes)
     v = Tangent(vr, vw, vc)
     p = _momentum(sys, cfg, v)
-    if sys.has_fluid and not sys.cyclic:
-        # make p consistent with supports/closed ends and the constraint (projection)
+    if sys.has_fluid:
+        # make p consistent with supports/closed ends and the constraint (projection). On a
+        # ring or periodic tube the fluxes of `_fluxes` close around the loop only if the
+        # wall velocity keeps the total tube volume (Σ V̇_e = 0, incompressible fluid in a
+        # closed tube); otherwise the last element's continuity would fail, and the
+        # projection removes the volume-changing part of the velocity (M-orthogonally)
         v, _ = project_velocity(sys, cfg, p, t0)
         p = _momentum(sys, cfg, v)
     mu = jnp.full(sys.n_elements, -sys.outlet_pressure if sys.open_flow else 0.0,
