@@ -52,8 +52,10 @@ def hose_with_flow(n):
 
 
 def time_steps(sys_, integ, steps, repeat=3, state=None):
-    """Median wall time per step (s) of `steps` jitted steps (after compilation), and the
-    mean Newton iterations and Jacobian evaluations per step (implicit integrator)."""
+    """Median wall time and CPU time (process time, all threads) per step (s) of `steps`
+    jitted steps (after compilation), and the mean Newton iterations and Jacobian
+    evaluations per step (implicit integrator). The CPU time is less inflated than the wall
+    time when other jobs share the cores."""
     import jax
 
     from flexitube.dynamics import initial_state
@@ -72,26 +74,33 @@ def time_steps(sys_, integ, steps, repeat=3, state=None):
 
     out = run(st)
     jax.block_until_ready(out)
-    ts = []
+    ts, cs = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = run(st)
         jax.block_until_ready(out)
         ts.append((time.perf_counter() - t0) / steps)
+        cs.append((time.process_time() - c0) / steps)
     its, jacs = (np.asarray(a) for a in out[1])
-    return float(np.median(ts)), float(its.mean()), float(np.mean(jacs))
+    return {"wall": float(np.median(ts)), "wall_min": float(np.min(ts)),
+            "cpu": float(np.median(cs)),
+            "iterations": float(its.mean()), "jacobians": float(np.mean(jacs))}
 
 
-def scaling(ns, steps):
+def scaling(ns, steps, implicit_steps):
     from flexitube.dynamics import ExplicitVerlet, ImplicitMidpoint
 
     for n in ns:
-        s = rod_system(n)
-        tex, _, _ = time_steps(s, ExplicitVerlet(1e-6), steps)
-        s2 = hose_with_flow(n)
-        tim, its, _ = time_steps(s2, ImplicitMidpoint(1e-3), max(5, steps // 20))
-        print(json.dumps({"n": n, "explicit_s_per_step": tex, "implicit_s_per_step": tim,
-                          "implicit_mean_newton_iterations": its}), flush=True)
+        ex = time_steps(rod_system(n), ExplicitVerlet(1e-6), steps)
+        im = time_steps(hose_with_flow(n), ImplicitMidpoint(1e-3), implicit_steps)
+        print(json.dumps({"n": n, "explicit_s_per_step": ex["wall"],
+                          "explicit_min_s_per_step": ex["wall_min"],
+                          "explicit_cpu_s_per_step": ex["cpu"],
+                          "implicit_s_per_step": im["wall"],
+                          "implicit_min_s_per_step": im["wall_min"],
+                          "implicit_cpu_s_per_step": im["cpu"],
+                          "implicit_mean_newton_iterations": im["iterations"],
+                          "implicit_jacobians_per_step": im["jacobians"]}), flush=True)
 
 
 def elastica(py, n, dt, t1, E=1e7, rho=1200.0, samples=50, repeat=3):
@@ -102,17 +111,21 @@ def elastica(py, n, dt, t1, E=1e7, rho=1200.0, samples=50, repeat=3):
                                      text=True).stdout.strip().splitlines()[-1])
 
 
-def explicit_vs_pyelastica(py, ns, dt):
+def explicit_vs_pyelastica(py, ns, dt, steps=2000):
     from flexitube.dynamics import ExplicitVerlet, initial_state
 
     for n in ns:
         s = rod_system(n)
         dt_stable = ExplicitVerlet.stable_time_step(s, initial_state(s))
-        ours, _, _ = time_steps(s, ExplicitVerlet(dt), 2000)
-        pe = elastica(py, n, dt, 2000 * dt)
-        print(json.dumps({"n": n, "dt": dt, "flexitube_s_per_step": ours,
+        ours = time_steps(s, ExplicitVerlet(dt), steps, repeat=5)
+        pe = elastica(py, n, dt, steps * dt, repeat=5)
+        print(json.dumps({"n": n, "dt": dt, "flexitube_s_per_step": ours["wall"],
+                          "flexitube_min_s_per_step": ours["wall_min"],
+                          "flexitube_cpu_s_per_step": ours["cpu"],
                           "pyelastica_s_per_step": pe["seconds_per_step"],
-                          "ratio_pyelastica_over_flexitube": pe["seconds_per_step"] / ours,
+                          "pyelastica_min_s_per_step": min(pe["seconds_per_step_all"]),
+                          "pyelastica_cpu_s_per_step": pe.get("cpu_seconds_per_step"),
+                          "ratio_pyelastica_over_flexitube": pe["seconds_per_step"] / ours["wall"],
                           "flexitube_stable_dt": dt_stable}), flush=True)
 
 
@@ -127,9 +140,45 @@ def tip_history(sys_, integ, t1, samples):
     return sol["time"], sol["position"][:, -1, :], wall
 
 
-def steel(py, n, t1, tol):
-    """Time to solution at equal accuracy: tip history over [0, t1] within `tol` (relative
-    to the max deflection) of a converged reference (ImplicitMidpoint, Δt = 1e-6 s)."""
+def loop_seconds(sys_, integ, steps, kmax, repeat=3):
+    """Wall time (s) of the bare time-stepping loop (jitted, after compilation) recording the
+    tip at every step, as PyElastica's loop does: no frames, energies or Python work. The
+    step count is traced (one compilation for every ``steps`` ≤ ``kmax``)."""
+    import jax
+
+    from flexitube._jax import jnp
+    from flexitube.dynamics import initial_state
+
+    st = initial_state(sys_)
+    if hasattr(integ, "prepare"):
+        st = integ.prepare(sys_, st)
+
+    @jax.jit
+    def run(s, k):
+        def body(i, c):
+            c0, tips = c
+            c1, _ = integ.step(sys_, c0)
+            return c1, tips.at[i].set(c1.config.r[-1])
+
+        return jax.lax.fori_loop(0, k, body, (s, jnp.zeros((kmax, 3))))[1]
+
+    jax.block_until_ready(run(st, steps))
+    ts = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        jax.block_until_ready(run(st, steps))
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
+def steel(py, n, t1, targets, pe_fracs=(0.9, 0.45)):
+    """Time to solution at equal accuracy on the steel rod: tip-deflection history over
+    [0, t1] against a converged reference (ImplicitMidpoint, Δt = t1/20000); error = max
+    |z − z_ref| / max |z_ref|. For each accuracy target, the cheapest run of each code whose
+    error is ≤ the target: flexitube's ImplicitMidpoint over a ladder of step counts (wall
+    time after compilation; Δt is traced, so one compilation serves the whole ladder),
+    PyElastica's PositionVerlet at fractions of the stable step (after numba warm-up).
+    ``None`` as a target means PyElastica's best error over its runs."""
     from flexitube.dynamics import ExplicitVerlet, ImplicitMidpoint, initial_state
 
     E, rho = 200e9, 7850.0
@@ -142,27 +191,51 @@ def steel(py, n, t1, tol):
         zi = np.interp(tr, t, x[:, 2])
         return float(np.abs(zi - xr[:, 2]).max() / scale)
 
-    res = {"n": n, "t1": t1, "tol": tol}
-    # implicit: largest Δt (halving) meeting the tolerance; time includes compilation once
-    for k in (50, 100, 200, 400, 800):
+    res = {"n": n, "t1": t1}
+    imp = []
+    for k in (5, 10, 20, 50, 100, 200):
         integ = ImplicitMidpoint(t1 / k)
-        tip_history(s, integ, t1, samples)  # compile
-        t, x, wall = tip_history(s, integ, t1, samples)
-        e = err(t, x)
-        res.setdefault("implicit", []).append({"steps": k, "error": e, "seconds": wall})
-        if e < tol:
-            break
+        tip_history(s, integ, t1, samples)  # compile (once) / warm up
+        walls, e = [], None
+        for _ in range(3):
+            t, x, wall = tip_history(s, integ, t1, samples)
+            walls.append(wall)
+            e = err(t, x)
+        imp.append({"steps": k, "dt": t1 / k, "error": e, "seconds": float(np.median(walls))})
+    # the bare loop, timed like PyElastica's (one compilation: Δt and the step count traced)
+    for r in imp:
+        r["loop_seconds"] = loop_seconds(s, ImplicitMidpoint(t1 / r["steps"]), r["steps"],
+                                         max(q["steps"] for q in imp))
+    res["implicit"] = imp
     sl = rod_system(n, E, rho, lumped=True)
     dts = ExplicitVerlet.stable_time_step(sl, initial_state(sl))
-    dt_pe = 0.9 * dts
-    pe = elastica(py, n, dt_pe, t1, E, rho, samples=samples, repeat=1)
-    tip = np.asarray(pe["tip"])
-    res["pyelastica"] = {"dt": dt_pe, "steps": pe["steps"],
-                         "seconds": pe["seconds_per_step"] * pe["steps"],
-                         "error": err(tip[:, 0], tip[:, 1:])}
-    best = [r for r in res["implicit"] if r["error"] < tol]
-    if best:
-        res["speedup_time_to_solution"] = res["pyelastica"]["seconds"] / best[0]["seconds"]
+    pes = []
+    for frac in pe_fracs:
+        pe = elastica(py, n, frac * dts, t1, E, rho, samples=samples, repeat=1)
+        tip = np.asarray(pe["tip"])
+        pes.append({"dt": frac * dts, "fraction_of_stable": frac, "steps": pe["steps"],
+                    "seconds": pe["seconds_per_step"] * pe["steps"],
+                    "error": err(tip[:, 0], tip[:, 1:])})
+    res["pyelastica"] = pes
+    res["comparisons"] = []
+    for tgt in targets:
+        target = min(p["error"] for p in pes) if tgt is None else tgt
+        ok_i = [r for r in imp if r["error"] <= target]
+        ok_p = [p for p in pes if p["error"] <= target]
+        if not ok_i or not ok_p:
+            res["comparisons"].append({"target": target, "speedup": None})
+            continue
+        bi = min(ok_i, key=lambda r: r["seconds"])
+        bp = min(ok_p, key=lambda r: r["seconds"])
+        bl = min(ok_i, key=lambda r: r["loop_seconds"])
+        res["comparisons"].append({"target": target, "implicit_steps": bi["steps"],
+                                   "implicit_seconds": bi["seconds"],
+                                   "pyelastica_steps": bp["steps"],
+                                   "pyelastica_seconds": bp["seconds"],
+                                   "speedup": bp["seconds"] / bi["seconds"],
+                                   "implicit_loop_steps": bl["steps"],
+                                   "implicit_loop_seconds": bl["loop_seconds"],
+                                   "speedup_loop": bp["seconds"] / bl["loop_seconds"]})
     print(json.dumps(res), flush=True)
 
 
@@ -173,12 +246,14 @@ if __name__ == "__main__":
     ap.add_argument("--n", type=int, nargs="*", default=None)
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--t1", type=float, default=0.05)
-    ap.add_argument("--tol", type=float, default=1e-3)
+    ap.add_argument("--implicit-steps", type=int, default=50)
+    ap.add_argument("--targets", type=float, nargs="*", default=[0.036, 0.05, 0.01, 1e-3],
+                    help="accuracy targets (besides PyElastica's best error)")
     a = ap.parse_args()
     sys.path.insert(0, str(HERE.parent / "src"))
     if a.what == "scaling":
-        scaling(a.n or [50, 100, 200, 400, 800, 1600], a.steps)
+        scaling(a.n or [50, 100, 200, 400, 800, 1600], a.steps, a.implicit_steps)
     elif a.what == "pyelastica":
         explicit_vs_pyelastica(a.elastica_python, a.n or [50, 100, 200], 1e-5)
     else:
-        steel(a.elastica_python, (a.n or [100])[0], a.t1, a.tol)
+        steel(a.elastica_python, (a.n or [100])[0], a.t1, [None, *a.targets])

@@ -19,7 +19,7 @@ class Sim(ea.BaseSystemCollection, ea.Constraints, ea.Forcing):
 
 
 def run(n, dt, t1, E, rho, samples, repeat):
-    times, tips = [], None
+    times, cpus, tips = [], [], None
     for rep in range(repeat + 1):  # the first pass only compiles numba kernels (warm-up)
         sim = Sim()
         rod = ea.CosseratRod.straight_rod(
@@ -35,16 +35,18 @@ def run(n, dt, t1, E, rho, samples, repeat):
         every = max(1, steps // samples)
         t = 0.0
         tip = [[0.0, *rod.position_collection[:, -1]]]
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         for k in range(steps):
             t = stepper.step(sim, t, dt)
             if (k + 1) % every == 0:
                 tip.append([t, *rod.position_collection[:, -1]])
         if rep:
             times.append((time.perf_counter() - t0) / steps)
+            cpus.append((time.process_time() - c0) / steps)
             tips = tip
     return {"n": n, "dt": dt, "steps": steps, "seconds_per_step": float(np.median(times)),
-            "seconds_per_step_all": times, "tip": tips}
+            "seconds_per_step_all": times, "cpu_seconds_per_step": float(np.median(cpus)),
+            "tip": tips}
 
 
 if __name__ == "__main__":
