@@ -14,8 +14,6 @@ a few 1e-4, and the speed, a phase drift of that order over cT/2 = Λ/2, is c to
 
 from __future__ import annotations
 
-import inspect
-
 import numpy as np
 import pytest
 
@@ -152,27 +150,44 @@ def test_ring_initial_state_is_the_sampled_ring():
     np.testing.assert_allclose(np.asarray(v.chi), st.flux, rtol=1e-9)
 
 
-@pytest.mark.parametrize(("wave", "message"), [
-    ({"family": "elastica", "speed": 8.0, "amplitude": 0.3},
-     r"^flexitube: error: wave.family: the elastica wave spans 0.4\d+ m in space over the "
-     r"tube's reference length 0.5 m, but the periodic tube's period is its length L"),
-    ({"family": "general", "speed": 8.0, "amplitude": 0.3},
-     r"^flexitube: error: wave.amplitude: the general wave spans 0.49\d+ m .* leave "
-     r"wave.amplitude out for the wave that fits, got 0.3"),
-    ({"family": "general", "speed": 1.0},
-     r"^flexitube: error: wave.speed: no such wave: the sliding tension does not stretch "
-     r"the tube|^flexitube: error: wave.speed: no such wave: no wave fits the box"),
+@pytest.mark.parametrize("wave", [
+    {"family": "elastica", "speed": 8.0, "amplitude": 0.3},
+    {"family": "general", "speed": 8.0, "amplitude": 0.3},
 ])
-def test_waves_that_do_not_fit_the_periodic_tube(tmp_path, capsys, wave, message):
-    from flexitube.dynamics import tube_system
-
-    if "period_vector" in inspect.signature(tube_system).parameters:
-        pytest.skip("the simulator's periodic tube takes any period vector")
-    text = CASE.split("[wave]")[0] + "[wave]\n" + "\n".join(
+def test_waves_of_any_spatial_period_fit_the_periodic_tube(wave):
+    # the periodic tube takes the wave's own period vector: n·(R(L/n) − R(0)), shorter than
+    # L for these waves (inextensible elastica; general wave with a given amplitude), and the
+    # sampled state closes on it (node N would be node 0 shifted by the period)
+    head, tail = CASE.split("[wave]")
+    text = head + "[wave]\n" + "\n".join(
         f"{k} = {v!r}".replace("'", '"') for k, v in wave.items()) + "\n"
+    text += tail[tail.index("[discretisation]"):]
+    case = Case.from_string(text)
+    w = exact_wave(case)
+    sys = system(case, wave=w)
+    D = np.asarray(sys.period_vector)
+    span = case.initial.wavenumber * float(np.hypot(*np.asarray(w.shift)[:2]))
+    assert abs(np.linalg.norm(D) - span) < 1e-12 * LAM
+    assert np.linalg.norm(D) < (1 - 1e-3) * LAM  # shorter in space than along the tube
+    # along the axis e_x of the simulator frame (the placement maps it to initial.direction)
+    np.testing.assert_allclose(D / np.linalg.norm(D), [1.0, 0.0, 0.0], atol=1e-12)
+    state = initial_state(case, sys, wave=w)
+    r = np.asarray(state.config.r)
+    chords = np.diff(np.vstack([r, r[:1] + D]), axis=0)
+    st = sample_wave(w, N, topology="periodic")
+    np.testing.assert_allclose(np.linalg.norm(chords, axis=1),
+                               np.linalg.norm(np.diff(np.vstack([st.position, st.position[:1]
+                                                                 + st.period_vector]),
+                                                      axis=0), axis=1), rtol=1e-12)
+
+
+def test_general_wave_that_cannot_fit_is_refused(tmp_path, capsys):
+    # without amplitude, the general wave must have the spatial period L: impossible when the
+    # sliding tension at this speed does not stretch the tube
+    text = CASE.replace(f"speed = {C}", "speed = 1.0")
     path = tmp_path / "c.toml"
     path.write_text(text)
     assert run(["check", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1
-    assert __import__("re").match(message, err), err
+    assert __import__("re").match(r"^flexitube: error: wave.speed: no such wave", err), err

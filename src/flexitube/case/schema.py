@@ -506,12 +506,12 @@ class WaveSection(Section):
     has the reference length L/n (n = `initial.wavenumber`) and bends in the plane of
     `initial.direction` and `initial.normal`; its flow speed u0 is `fluid.speed` (the fluid
     speed relative to the wall where the flow area is A0). The run summary reports the
-    measured translation speed and the shape error against the exact profile. The periodic
-    tube's period is L along `initial.direction`, so a wave fits it only when its spatial
-    period equals its reference length: the `general` wave without `amplitude` (amplitude
-    and load solved so that it fits; it needs a wave speed whose sliding tension stretches
-    the tube). Inextensible waves (elastica, quadrature) are shorter in space than along
-    the tube and need a periodic tube with any period vector.
+    measured translation speed and the shape error against the exact profile. On a
+    periodic tube the period vector is the wave's own spatial period (n times R(L/n) − R(0)):
+    inextensible waves (elastica, quadrature) are shorter in space than along the tube. The
+    `general` wave without `amplitude` is the one whose spatial period equals its reference
+    length, L along `initial.direction` (amplitude and load solved for it; it needs a wave
+    speed whose sliding tension stretches the tube).
     """
 
     family: Literal["linear", "elastica", "quadrature", "general", "ring"] = field(
@@ -526,7 +526,8 @@ class WaveSection(Section):
     )
     amplitude: Finite | None = field(
         None, "rad", "Largest tangent angle θ_max of the wave (elastica, quadrature, "
-        "general). general: leave it out for the wave that fits the periodic tube; "
+        "general). general: leave it out for the wave whose spatial period is its reference "
+        "length (see [wave]); "
         "elastica, quadrature: required.", gt=0, lt=math.pi
     )
     pressure: Finite = field(

@@ -18,7 +18,6 @@ are mapped back by :class:`flexitube.case.build.Placement`. Theory: docs/theory/
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import math
 
 import numpy as np
@@ -131,33 +130,12 @@ def period_vector(case: Case, wave) -> np.ndarray:
 
 
 def periodic_system_kwargs(case: Case, wave) -> dict:
-    """Extra keyword arguments of :func:`flexitube.dynamics.tube_system` for this wave.
-
-    The simulator's periodic tube has the period L·e_x; a simulator whose ``tube_system``
-    accepts a ``period_vector`` keyword (any period) gets the wave's own period. Otherwise a
-    wave whose spatial period differs from L is refused here with a message naming the key
-    (inextensible waves are always shorter in space than along the tube).
-    """
-    from flexitube.dynamics import tube_system
-
-    D = period_vector(case, wave)
+    """Extra keyword arguments of :func:`flexitube.dynamics.tube_system` for this wave: on a
+    periodic tube, the wave's own period vector R(L) − R(0) (m), so that every wave fits
+    (inextensible waves are shorter in space than along the tube); nothing for a ring."""
     if case.boundary.topology != "periodic":
         return {}
-    if "period_vector" in inspect.signature(tube_system).parameters:
-        return {"period_vector": tuple(D.tolist())}
-    L = case.tube.length
-    if np.linalg.norm(D - [L, 0.0, 0.0]) <= 1e-8 * L:
-        return {}
-    fam = case.wave.family
-    why = (f"the {fam} wave spans {D[0]:.6g} m in space over the tube's reference length "
-           f"{L:g} m, but the periodic tube's period is its length L (along "
-           "initial.direction)")
-    if fam == "general":
-        raise ParameterError("wave.amplitude", f"{why}; leave wave.amplitude out for the wave "
-                             "that fits", case.wave.amplitude)
-    raise ParameterError("wave.family", f"{why}: inextensible waves fit only a periodic tube "
-                         "with any period vector (not available yet); use wave.family = "
-                         '"general" without wave.amplitude', fam)
+    return {"period_vector": tuple(period_vector(case, wave).tolist())}
 
 
 def wave_state(case: Case, sys, wave):
@@ -181,7 +159,6 @@ def wave_state(case: Case, sys, wave):
     if topology == "periodic":
         D = np.asarray(sys.period_vector, dtype=float)
         if np.linalg.norm(st.period_vector - D) > 1e-8 * L:
-            periodic_system_kwargs(case, wave)  # raises with the reason
             raise ParameterError("wave.family", "the wave's period vector "
                                  f"{st.period_vector.tolist()} m differs from the periodic "
                                  f"tube's {D.tolist()} m", case.wave.family)
