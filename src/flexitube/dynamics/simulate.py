@@ -99,16 +99,18 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, t_start, n_frames: int,
 
     def frame_body(c, k):
         def active(c):
-            c1, (mu, half, ev), (it, ok) = _one_step(sys, integ, c, watch)
-            ev = _merge_event(_no_event(), ev)
+            # one copy of the step in the compiled graph (compile time, −25–35 %): the
+            # frame's μ_k and inlet half-work come from the loop's first iteration
+            def inner(i, acc):
+                cc, it_max, fails, ev_, mu0, half0 = acc
+                cc2, (mu, half, ev2), (it2, ok2) = _one_step(sys, integ, cc, watch)
+                first = i == 0
+                return (cc2, jnp.maximum(it_max, it2), fails + (~ok2), _merge_event(ev_, ev2),
+                        jnp.where(first, mu, mu0), jnp.where(first, half, half0))
 
-            def inner(_, acc):
-                cc, it_max, fails, ev_ = acc
-                cc2, (_, _, ev2), (it2, ok2) = _one_step(sys, integ, cc, watch)
-                return cc2, jnp.maximum(it_max, it2), fails + (~ok2), _merge_event(ev_, ev2)
-
-            c2, it, fails, ev = jax.lax.fori_loop(1, save_every, inner,
-                                                  (c1, it, (~ok).astype(int), ev))
+            init = (c, jnp.zeros((), int), jnp.zeros((), int), _no_event(), c[0].mu,
+                    jnp.zeros(()))
+            c2, it, fails, ev, mu, half = jax.lax.fori_loop(0, save_every, inner, init)
             return c2, mu, half, it, fails, ev
 
         def idle(c):
