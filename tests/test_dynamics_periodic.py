@@ -230,28 +230,15 @@ def test_banded_jacobian_matches_dense(kind):
                         inflow=Inflow.constant_speed(1.0))
     lay = make_layout(s)
     st = initial_state(s)
-    integ = ImplicitMidpoint(1e-2)
-    # the step residual as a function of X, captured from the integrator
-    captured = {}
-    import flexitube.dynamics.implicit as im
-
-    orig = im.newton
-
-    def spy(F, X0, lay_, cyclic, **kw):
-        captured["F"] = F
-        captured["X0"] = X0
-        return orig(F, X0, lay_, cyclic, **kw)
-
-    im.newton = spy
-    try:
-        integ.step(s, st)
-    finally:
-        im.newton = orig
-    F, X0 = captured["F"], captured["X0"] + 1e-3
+    # the step residual as a function of X, as the integrator builds it
+    F, X0, _, _ = ImplicitMidpoint(1e-2)._problem(s, st)
+    X0 = X0 + 1e-3
     fb = lambda Xb: blocks(lay, F(unblocks(lay, Xb))[0])  # noqa: E731
-    lo, d, up = banded.jacobian_blocks(fb, blocks(lay, X0), s.cyclic)
+    # jitted: op-by-op evaluation would compile every primitive separately
+    lo, d, up = jax.jit(lambda Xb: banded.jacobian_blocks(fb, Xb, s.cyclic))(blocks(lay, X0))
     n, B = lo.shape[0], lo.shape[1]
-    J = np.asarray(jax.jacfwd(lambda x: fb(x.reshape(n, B)).ravel())(blocks(lay, X0).ravel()))
+    J = np.asarray(jax.jit(jax.jacfwd(lambda x: fb(x.reshape(n, B)).ravel()))(
+        blocks(lay, X0).ravel()))
     Jb = np.zeros_like(J)
     for k in range(n):
         Jb[k * B:(k + 1) * B, k * B:(k + 1) * B] = d[k]
@@ -261,7 +248,8 @@ def test_banded_jacobian_matches_dense(kind):
                 kk %= n
                 Jb[k * B:(k + 1) * B, kk * B:(kk + 1) * B] += np.asarray(blk[k])
     assert np.abs(Jb - J).max() < 1e-10 * np.abs(J).max()
-    x = banded.solve(banded.factor(lo, d, up, s.cyclic), jnp.ones((n, B)))
+    x = jax.jit(lambda lo, d, up: banded.solve(banded.factor(lo, d, up, s.cyclic),
+                                               jnp.ones((n, B))))(lo, d, up)
     assert np.abs(J @ np.asarray(x).ravel() - 1).max() < 1e-8
 
 
