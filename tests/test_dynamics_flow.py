@@ -109,28 +109,5 @@ def test_time_simulation_around_flutter_threshold():
     assert res[0.95][2] < 0 < res[1.05][2]
 
 
-def test_geometric_finite_tube_agreement():
-    # discrete linearisation vs the lead's Chebyshev model of the geometrically exact tube
-    # (flexitube.stability.geometric) with shear, rotary inertia and a changing cross-section
-    pytest.importorskip("flexitube.stability.geometric")
-    from flexitube.model import StrainArea
-    from flexitube.stability.geometric import physical_omega
-    from flexitube.stability.linearisation import BaseState
-
-    tube = Tube.create(bending_stiffness=[0.8, 1.0, 1.0], shear_stiffness=[200.0, 60.0, 60.0],
-                       mass_per_length=0.6, rotary_inertia=[0.004, 0.002, 0.002],
-                       fluid_density=0.4 / A0,
-                       area_law=StrainArea(A0, a_stretch=-0.8, a_curvature=-0.05))
-    U = 4.0
-    s = tube_system(tube, 1.0, 60, left="clamped", right="free",
-                    inflow=Inflow.constant_speed(U))
-    eq = equilibrium(s)
-    md = modes(linearise(s, eq.state), max_frequency=200.0)
-    lam_d = md.lam[np.abs(md.lam) > 1e-6]
-    om = physical_omega(tube, 1.0, BaseState(flow_speed=U), "clamped-free")
-    om = om[(np.abs(om) < 60.0) & (om.real >= -1e-9)]
-    # λ = iω (exp(λt) = exp(iωt))
-    lam_g = 1j * om
-    for lg in lam_g:
-        d = np.min(np.abs(lam_d - lg))
-        assert d < 0.01 * abs(lg), (lg, lam_d[np.argmin(np.abs(lam_d - lg))])
+# Agreement of the discrete linearisation with the continuous geometric model (shear, rotary
+# inertia, a_Γ, a_κ, with and without pressure): tests/test_geometric_pressure_agreement.py

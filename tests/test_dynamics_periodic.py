@@ -193,7 +193,10 @@ def test_dynamic_cross_section_volume_flux_and_bernoulli():
     # release the load: unsteady flow, volume and continuity hold exactly at every step
     s2 = s.replace(loads=(point_force(-1, [0.0, 0.0, 0.0]),))
     dt = 2e-3
-    sol = simulate(s2, ImplicitMidpoint(dt), eq.state, t1=0.1, save_every=1)
+    # (the well-posedness watch is tested in test_dynamics_collapse.py; here p ≈ 50 Pa, so
+    # K_eff = EI − 2a_κA0p ≈ EI, and its per-frame power iteration would only cost time)
+    sol = simulate(s2, ImplicitMidpoint(dt), eq.state, t1=0.1, save_every=1,
+                   check_wellposed=False)
     assert sol["constraint_residual"].max() < 1e-11 * A0 / 16  # Newton tol × A0Δs
     # discrete continuity at the final state: node fluxes (RATTLE velocities) differ along
     # the tube by exactly −V̇_e, V̇_e the rate of A(Ω̄,Γ)|Γ|Δs along the wall velocity

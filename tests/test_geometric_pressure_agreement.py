@@ -4,7 +4,8 @@ on stretch and curvature (issue 3: agreement for the geometric model with shear,
 inertia, a_Γ and a_κ, not only in the classical limit).
 
 At base pressure p0 = 0 the cross-section law has no effect on a straight tube
-(docs/theory/geometric.md), so this test uses an outlet gauge pressure p0 = 100 Pa: the
+(docs/theory/geometric.md): the test compares at p0 = 0 (shear and rotary inertia) and at an
+outlet gauge pressure p0 = 100 Pa, where the
 pressure acts through a_κ on bending and, with a_Γ, stretches the tube (wall tension T with
 zero total axial force at the free end). Two independent discretisations of the same
 Lagrangian: finite elements on SO(3) (dynamics) and Chebyshev collocation of the linearised
@@ -32,23 +33,32 @@ def test_pressurised_hose_with_changing_cross_section():
                        fluid_density=0.4 / A0,
                        area_law=StrainArea(A0, a_stretch=-0.8, a_curvature=-0.05))
     U, p0 = 4.0, 100.0
-    s = tube_system(tube, 1.0, 40, left="clamped", right="free",
-                    inflow=Inflow.constant_speed(U), outlet_pressure=p0)
-    eq = equilibrium(s)
-    lam = modes(linearise(s, eq.state), max_frequency=200.0).lam
-    lam = lam[np.abs(lam) > 1e-6]
+
+    def base(T, p=p0):
+        return BaseState(flow_speed=U, pressure=p, tension=T)
+
+    def discrete(p):
+        s = tube_system(tube, 1.0, 40, left="clamped", right="free",
+                        inflow=Inflow.constant_speed(U), outlet_pressure=p)
+        lam = modes(linearise(s, equilibrium(s).state), max_frequency=200.0).lam
+        return lam[np.abs(lam) > 1e-6]
+
+    # unpressurised first (p0 = 0: the law has no effect; shear and rotary inertia do), on
+    # the same compiled functions (the outlet pressure is a value, not a structure)
+    lam0 = discrete(0.0)
+    for w in _lowest(physical_omega(tube, 1.0, BaseState(flow_speed=U), "clamped-free")):
+        err = np.min(np.abs(lam0 - 1j * w)) / abs(w)
+        assert err < 5e-3, (w, err)
+    lam = discrete(p0)
 
     # continuous base state: uniform p0, wall tension T balancing the pressure thrust
     # (n1 = T − p0 ∂(A|Γ|)/∂Γ1 = 0 at the free, discharging end)
-    def base(T):
-        return BaseState(flow_speed=U, pressure=p0, tension=T)
-
     T = brentq(lambda T: axial_force(tube, base(T)), -10.0, 10.0)
     assert T > 0.1  # the a_Γ term makes the pressure stretch the wall
     om = _lowest(physical_omega(tube, 1.0, base(T), "clamped-free"))
     # transverse (bending–shear) block alone, with and without the pressure
     bend = _lowest(physical_omega(tube, 1.0, base(T), "clamped-free", blocks=["transverse"]))
-    bend0 = _lowest(physical_omega(tube, 1.0, BaseState(flow_speed=U), "clamped-free",
+    bend0 = _lowest(physical_omega(tube, 1.0, base(0.0, 0.0), "clamped-free",
                                    blocks=["transverse"]))
     assert len(om) >= 5
     # λ = iω (exp(λt) = exp(iωt)). Measured: ≤ 0.21 % at N = 40 (O(Δs²) discretisation
