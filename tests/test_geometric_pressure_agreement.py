@@ -13,12 +13,15 @@ field equations (stability).
 """
 
 import numpy as np
-from scipy.optimize import brentq
 
 from flexitube.dynamics import Inflow, equilibrium, linearise, modes, tube_system
 from flexitube.model import StrainArea, Tube
 from flexitube.stability.geometric import physical_omega
-from flexitube.stability.linearisation import BaseState, axial_force
+from flexitube.stability.linearisation import (
+    BaseState,
+    axial_force,
+    force_free_base_state,
+)
 
 A0 = 0.01
 
@@ -33,9 +36,6 @@ def test_pressurised_hose_with_changing_cross_section():
                        fluid_density=0.4 / A0,
                        area_law=StrainArea(A0, a_stretch=-0.8, a_curvature=-0.05))
     U, p0 = 4.0, 100.0
-
-    def base(T, p=p0):
-        return BaseState(flow_speed=U, pressure=p, tension=T)
 
     def discrete(p):
         s = tube_system(tube, 1.0, 40, left="clamped", right="free",
@@ -53,12 +53,13 @@ def test_pressurised_hose_with_changing_cross_section():
 
     # continuous base state: uniform p0, wall tension T balancing the pressure thrust
     # (n1 = T − p0 ∂(A|Γ|)/∂Γ1 = 0 at the free, discharging end)
-    T = brentq(lambda T: axial_force(tube, base(T)), -10.0, 10.0)
-    assert T > 0.1  # the a_Γ term makes the pressure stretch the wall
-    om = _lowest(physical_omega(tube, 1.0, base(T), "clamped-free"))
+    base = force_free_base_state(tube, U, p0)
+    assert abs(axial_force(tube, base)) < 1e-12
+    assert base.tension > 0.1  # the a_Γ term makes the pressure stretch the wall
+    om = _lowest(physical_omega(tube, 1.0, base, "clamped-free"))
     # transverse (bending–shear) block alone, with and without the pressure
-    bend = _lowest(physical_omega(tube, 1.0, base(T), "clamped-free", blocks=["transverse"]))
-    bend0 = _lowest(physical_omega(tube, 1.0, base(0.0, 0.0), "clamped-free",
+    bend = _lowest(physical_omega(tube, 1.0, base, "clamped-free", blocks=["transverse"]))
+    bend0 = _lowest(physical_omega(tube, 1.0, BaseState(flow_speed=U), "clamped-free",
                                    blocks=["transverse"]))
     assert len(om) >= 5
     # λ = iω (exp(λt) = exp(iωt)). Measured: ≤ 0.21 % at N = 40 (O(Δs²) discretisation

@@ -16,10 +16,13 @@ def _row(name, computed, reference, source):
 
 def _periodic_growth_rows():
     """Periodic tube with flow (β = 0.5, u0 = 16 m/s, k = 2π): largest growth rate of the
-    discrete linearisation vs the transverse dispersion relation (T1) of docs/theory/geometric.md
-    (classical limit and a shearable tube with rotary inertia)."""
+    discrete linearisation vs the transverse dispersion relation of the continuous geometric
+    model (flexitube.stability.dispersion; model.md (T1) for this base state), in the classical
+    limit and for a shearable tube with rotary inertia."""
     from flexitube.dynamics import initial_state, linearise, modes, tube_system
     from flexitube.model import ConstantArea, Tube
+    from flexitube.stability.dispersion import dispersion
+    from flexitube.stability.linearisation import BaseState
 
     A0, u0, k = 0.01, 16.0, 2 * np.pi
     rows = []
@@ -30,12 +33,9 @@ def _periodic_growth_rows():
         s = tube_system(tube, 1.0, 48, topology="periodic")
         g = modes(linearise(s, initial_state(s, flow_speed=u0)),
                   max_frequency=2000.0).lam.real.max()
-        M, m, l2 = 0.5, 0.5, shear
-        a = np.poly1d([m + M, -2 * M * u0 * k, (M * u0**2 - l2) * k**2])
-        b = np.poly1d([J, 0.0, -k**2 - l2])
-        ref = (a * b - np.poly1d([l2**2 * k**2])).roots.imag.max()
+        ref = dispersion(tube, BaseState(flow_speed=u0), k).max_growth()[0]
         rows.append(_row(f"periodic tube growth rate (1/s), {label} (N = 48)", g, ref,
-                         "(T1), geometric.md"))
+                         "dispersion (T1), continuous"))
     return rows
 
 
@@ -43,12 +43,10 @@ def _pressurised_hose_rows():
     """Cantilever hose at outlet pressure 100 Pa with a_Γ = −0.8, a_κ = −0.05: the lowest
     bending eigenvalue of the discrete model vs the Chebyshev geometric model (stretched,
     pressurised base state; tests/test_geometric_pressure_agreement.py)."""
-    from scipy.optimize import brentq
-
     from flexitube.dynamics import Inflow, equilibrium, linearise, modes, tube_system
     from flexitube.model import StrainArea, Tube
     from flexitube.stability.geometric import physical_omega
-    from flexitube.stability.linearisation import BaseState, axial_force
+    from flexitube.stability.linearisation import force_free_base_state
 
     A0, U, p0 = 0.01, 4.0, 100.0
     tube = Tube.create(bending_stiffness=[0.8, 1.0, 1.0], shear_stiffness=[200.0, 60.0, 60.0],
@@ -58,8 +56,8 @@ def _pressurised_hose_rows():
     s = tube_system(tube, 1.0, 40, left="clamped", right="free",
                     inflow=Inflow.constant_speed(U), outlet_pressure=p0)
     lam = modes(linearise(s, equilibrium(s).state), max_frequency=200.0).lam
-    T = brentq(lambda T: axial_force(tube, BaseState(U, p0, T)), -10.0, 10.0)
-    om = physical_omega(tube, 1.0, BaseState(U, p0, T), "clamped-free", blocks=["transverse"])
+    om = physical_omega(tube, 1.0, force_free_base_state(tube, U, p0), "clamped-free",
+                        blocks=["transverse"])
     w = om[np.argmin(np.where(om.real > 0, np.abs(om), np.inf))]
     d = lam[np.argmin(np.abs(lam - 1j * w))]
     return [_row("pressurised hose, a_Γ, a_κ: lowest bending mode, abs(λ) (1/s, N = 40)", abs(d),
@@ -124,8 +122,9 @@ def section() -> str:
         "",
         "Discrete linearisation and statics of the model of docs/theory/discretisation.md, "
         "classical limit by stiff shear/axial strain (S = 1e6–1e7 EI/L²) and rotary inertia "
-        "1e-6 m L², except the last three rows (shear, rotary inertia, pressure and a "
-        "changing cross-section, against the continuous geometric model). Errors are "
+        "1e-6 m L². The last three rows compare with the continuous geometric model: the "
+        "growth rate of a flowing periodic tube (classical limit, and with shear and rotary "
+        "inertia) and a pressurised hose with a changing cross-section. Errors are "
         "discretisation errors O(Δs²).",
         "",
         "| quantity | computed | reference | rel. error | source |",

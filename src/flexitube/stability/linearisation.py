@@ -123,6 +123,24 @@ def axial_force(tube: Tube, base: BaseState) -> float:
     return float(spatial_force_and_moment(tube, phi, phi_s)[0])
 
 
+def force_free_base_state(tube: Tube, flow_speed: float, pressure: float) -> BaseState:
+    """The base state with flow speed u₀ (m/s) and gauge pressure p₀ (Pa) whose total axial
+    force vanishes, n₁ = T − p₀ ∂(A|Γ|)/∂Γ₁ = 0 (:func:`axial_force`): a tube with a free,
+    discharging end, whose wall tension T (N) balances the pressure thrust.
+
+    n₁ depends on T only through the stretch ε₀ = T/EA inside ∂(A|Γ|)/∂Γ₁, so the fixed-point
+    iteration T ← T − n₁(T) contracts (factor ≈ p₀|∂²(A|Γ|)/∂Γ₁²|/EA ≪ 1).
+    """
+    base = BaseState(flow_speed, pressure, 0.0)
+    for _ in range(100):
+        n1 = axial_force(tube, base)
+        base = BaseState(flow_speed, pressure, base.tension - n1)
+        if abs(n1) <= 1e-13 * max(abs(base.tension), 1e-300):
+            return base
+    raise ParameterError("pressure", "must leave a stretched base state with zero axial "
+                         "force (the tension iteration did not converge)", pressure)
+
+
 @dataclasses.dataclass(frozen=True)
 class LinearOperator:
     """Constant coefficients of the linearised field equations (module docstring).
