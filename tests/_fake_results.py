@@ -111,6 +111,7 @@ class FakeEngine:
         self.n_elements, self.chunk, self.kw = n_elements, chunk, kw
         self.fail_after, self.failure = fail_after, failure
         self.attrs = {"integrator": "fake"}
+        self.analyse = None  # no analysis of the written results
 
     def run(self, callback):
         for i, c in enumerate(chunks(self.times, self.n_elements, self.chunk, **self.kw)):

@@ -171,9 +171,8 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
     if writer.n_saved:
         ds = load(path)
         summary = summarise(ds)
-        analyse = getattr(engine, "analyse", None)  # optional in engines made elsewhere
-        if analyse is not None:
-            report = analyse(ds)
+        if engine.analyse is not None:
+            report = engine.analyse(ds)
             extra.update(report.attributes())
             summary = report.apply(summary)
     if summary is not None:
