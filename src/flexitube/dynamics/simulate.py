@@ -75,15 +75,15 @@ def _one_step(sys, integ, carry, watch=False):
         for k, v in info["work"].items():
             key = "inflow" if k == "inlet" else k
             w[key] = w[key] + v
-    if sys.has_fluid and sys.open_flow:
-        # work of the inlet reaction R_k (generalised force on the prescribed label at t_k,
-        # = Φ-weighted Bernoulli head ½ρU² + p at the inlet) at the prescribed rate Φ₀(t_k)
-        phi0 = inflow_flux(sys, state.t)
-        w["inflow"] = w["inflow"] + info["inlet_reaction"] * phi0 * integ.dt
-    stats = (info["iterations"], info["converged"])
     half = jnp.zeros(())
     if sys.has_fluid and sys.open_flow:
-        half = 0.5 * info["inlet_reaction"] * inflow_flux(sys, state.t) * integ.dt
+        # work of the inlet reaction R_k (generalised force on the prescribed label at t_k,
+        # = Φ-weighted Bernoulli head ½ρU² + p at the inlet) at the prescribed rate Φ₀(t_k);
+        # its first half belongs to the frame at t_k
+        inlet_work = info["inlet_reaction"] * inflow_flux(sys, state.t) * integ.dt
+        w["inflow"] = w["inflow"] + inlet_work
+        half = 0.5 * inlet_work
+    stats = (info["iterations"], info["converged"])
     if watch:
         ev = _margin_event(sys, state, info["mu"])
     else:
