@@ -2,8 +2,9 @@
 
 Drift–kick–drift splitting of H = T(p) + U(q) (PyElastica's position Verlet, made exactly
 symplectic for the rotations): the drift moves nodes by Δt/2·p/m and rotates each frame by the
-exact free-rigid-body flow of its body angular momentum, split into three exact rotations
-about the body axes (symmetric composition 1-2-3-2-1, second order); the kick adds Δt times
+flow of the free rigid body of its body angular momentum — in closed form, exact, for an
+axisymmetric section (J₂ = J₃, every circular tube), and otherwise with one symmetric
+correction about the third axis (second order; :func:`_free_rotation`); the kick adds Δt times
 the forces −∇U and the non-conservative loads at the half step. Masses are lumped
 (m_t Δs per node, Δs/2 at the ends). Declared order 2. The stable step is 2/ω_max
 (:meth:`ExplicitVerlet.stable_time_step`).
@@ -19,6 +20,7 @@ import dataclasses
 from functools import partial
 
 import jax
+import numpy as np
 
 from flexitube._jax import jnp
 from flexitube.dynamics import discrete as dd
@@ -34,18 +36,46 @@ def _masses(sys: TubeSystem):
     return sys.tube.mass_per_length * dd.node_lengths(sys), sys.tube.rotary_inertia * sys.ds
 
 
-def _axis_rotation(q, pi, J, h, axis):
-    """Exact flow for time h of the kinetic term π_a²/(2J_a): rotate about body axis a."""
-    ang = h * pi[:, axis] / J[axis]
-    e = jnp.zeros(3).at[axis].set(1.0)
-    dq = quat_exp(ang[:, None] * e)
-    q = quat_mul(q, dq)
-    # body momentum seen from the rotated frame: π ← R_a(ang)ᵀ π
-    c, s = jnp.cos(ang), jnp.sin(ang)
+def _about_axis(q, pi, ang, axis):
+    """Rotate the frames by ``ang`` (rad, per element) about body axis ``axis`` — exact flow
+    of a kinetic term that depends on π_axis only — and express π in the rotated frames,
+    π ← R_axis(ang)ᵀ π. Written with whole-array broadcasts and one small constant matrix
+    product (no per-component stacking: XLA then fuses it into a few loops)."""
+    c, s = jnp.cos(0.5 * ang), jnp.sin(0.5 * ang)
+    e_axis = np.eye(4)[axis + 1]
+    q = quat_mul(q, c[:, None] * np.eye(4)[0] + s[:, None] * e_axis)
+    cos, sin = c * c - s * s, 2.0 * c * s
     i, j = (axis + 1) % 3, (axis + 2) % 3
-    pi_i = c * pi[:, i] + s * pi[:, j]
-    pi_j = -s * pi[:, i] + c * pi[:, j]
-    pi = pi.at[:, i].set(pi_i).at[:, j].set(pi_j)
+    plane = np.zeros(3)
+    plane[[i, j]] = 1.0
+    turn = np.zeros((3, 3))  # (π @ turn)_i = π_j, (π @ turn)_j = −π_i
+    turn[j, i], turn[i, j] = 1.0, -1.0
+    pi = pi * (1.0 + (cos - 1.0)[:, None] * plane) + (pi @ turn) * sin[:, None]
+    return q, pi
+
+
+def _free_rotation(q, pi, J, h, axisymmetric=False):
+    """Flow for time h of the rotational kinetic energy T = Σ_a π_a²/(2J_a) of every frame.
+
+    Split T = T_sym + T_3 with T_sym = |π|²/(2J₂) + π₁²(1/J₁ − 1/J₂)/2 (the body with
+    J₃ = J₂) and T_3 = π₃²(1/J₃ − 1/J₂)/2, composed symmetrically (Strang):
+    T_3(h/2) ∘ T_sym(h) ∘ T_3(h/2). T_sym's flow is exact in closed form — the two parts
+    Poisson-commute (|π|² is a Casimir):
+
+        Λ(h) = Λ₀ exp(h π̂₀/J₂) exp(h (1/J₁ − 1/J₂) π₁ ê₁),  π(h) = exp(−h (1/J₁ − 1/J₂) π₁ ê₁) π₀
+
+    (spatial angular momentum Λπ conserved). For an axisymmetric section (J₂ = J₃: every
+    circular tube) the T_3 rotations are by exactly zero and the drift is the exact
+    free-rigid-body flow (``axisymmetric``, static: the T_3 rotations are skipped);
+    otherwise it is second order. Two exponentials per frame instead of
+    the five of the 1-2-3-2-1 axis splitting (benchmarks/README.md)."""
+    c3 = 1.0 / J[2] - 1.0 / J[1]
+    if not axisymmetric:
+        q, pi = _about_axis(q, pi, 0.5 * h * c3 * pi[:, 2], 2)
+    q = quat_mul(q, quat_exp((h / J[1]) * pi))  # π ∥ the rotation vector: unchanged
+    q, pi = _about_axis(q, pi, h * (1.0 / J[0] - 1.0 / J[1]) * pi[:, 0], 0)
+    if not axisymmetric:
+        q, pi = _about_axis(q, pi, 0.5 * h * c3 * pi[:, 2], 2)
     return q, pi
 
 
@@ -78,9 +108,7 @@ class ExplicitVerlet:
         lay = make_layout(sys)
         free_r = jnp.asarray(~lay.fixed[: sys.n_nodes, 0:3])
         r = cfg.r + h * jnp.where(free_r, p.r / m[:, None], 0.0)
-        q, pi = cfg.q, p.w
-        for axis, frac in ((0, 0.5), (1, 0.5), (2, 1.0), (1, 0.5), (0, 0.5)):
-            q, pi = _axis_rotation(q, pi, J, frac * h, axis)
+        q, pi = _free_rotation(cfg.q, p.w, J, h, sys.axisymmetric)
         return Config(r, q, cfg.chi, cfg.vref), Tangent(p.r, pi, p.chi)
 
     def step(self, sys: TubeSystem, state: State):

@@ -186,7 +186,7 @@ _DATA = ["tube", "length", "outlet_pressure", "gravity", "kv_bending", "kv_shear
          "drag", "drag_rotational", "loads", "inflow", "frame_left", "frame_right",
          "load_factor", "inflow_factor", "period"]
 _META = ["n_elements", "topology", "left", "right", "has_fluid", "area_uses_curvature",
-         "open_flow", "has_kv", "nonconservative", "lumped_mass"]
+         "open_flow", "has_kv", "nonconservative", "lumped_mass", "axisymmetric"]
 
 
 @partial(jax.tree_util.register_dataclass, data_fields=_DATA, meta_fields=_META)
@@ -238,6 +238,7 @@ class TubeSystem:
     has_kv: bool = False
     nonconservative: bool = False
     lumped_mass: bool = False
+    axisymmetric: bool = False
 
     # -- grid ----------------------------------------------------------------------
     @property
@@ -401,4 +402,8 @@ def tube_system(
                              or float(drag_rotational) > 0 or len(loads) > 0
                              or inflow is not None),
         lumped_mass=bool(lumped_mass),
+        # J₂ = J₃ (every circular section): the explicit drift is then the exact
+        # free-rigid-body flow and skips the T₃ correction (explicit.py)
+        axisymmetric=bool(np.asarray(tube.rotary_inertia)[1]
+                          == np.asarray(tube.rotary_inertia)[2]),
     )
