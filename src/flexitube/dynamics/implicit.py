@@ -189,8 +189,7 @@ class ImplicitMidpoint:
             return state
         if isinstance(state, ImplicitState):
             state = state.without_cache()
-        F, X0, lay, _ = self._problem(sys, state)
-        cache = empty_cache(F, X0, lay, sys.cyclic)
+        cache = empty_cache(make_layout(sys), sys.cyclic, jnp.result_type(state.mu))
         return ImplicitState(state.t, state.config, state.momentum, state.mu,
                              state.increment, cache)
 

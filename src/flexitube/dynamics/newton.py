@@ -23,6 +23,7 @@ import functools
 from functools import partial
 
 import jax
+import numpy as np
 from jax import lax
 
 from flexitube._jax import jnp
@@ -110,18 +111,18 @@ def _factor_shapes(n_blocks: int, block: int, cyclic: bool, dtype):
     return jax.eval_shape(lambda lo, d, up: banded.factor(lo, d, up, cyclic), blk, blk, blk)
 
 
-def empty_cache(F, X0, lay: Layout, cyclic: bool) -> NewtonCache:
-    """A cache of the right shapes for residual ``F`` (nothing is evaluated: shapes only).
+def empty_cache(lay: Layout, cyclic: bool, dtype=jnp.float64) -> NewtonCache:
+    """A cache of the right shapes for the Newton problems of layout ``lay`` (nothing is
+    evaluated: shapes only, NumPy zeros, no dispatch).
 
     The shapes depend only on the layout (n_blocks, block size), the topology and the dtype
-    of ``X0`` — ``F`` (same shape and dtype as ``X0``) is not traced: tracing the Jacobian of
-    the residual (second-order autodiff) just for its shapes cost ≈ 1–4 s of Python per
+    — the residual is not traced: tracing the Jacobian of the residual (second-order
+    autodiff) just for its shapes cost ≈ 1–4 s of Python per
     :func:`~flexitube.dynamics.simulate.simulate` call."""
-    dtype = jnp.result_type(X0)
-    shapes = _factor_shapes(lay.n_blocks, lay.block, bool(cyclic), dtype)
-    fac = jax.tree.map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
-    srow = jnp.zeros((lay.n_blocks, lay.block), dtype)
-    return NewtonCache(fac, srow, jnp.zeros((), bool), jnp.zeros((), jnp.int32))
+    shapes = _factor_shapes(lay.n_blocks, lay.block, bool(cyclic), jnp.dtype(dtype))
+    fac = jax.tree.map(lambda a: np.zeros(a.shape, a.dtype), shapes)
+    srow = np.zeros((lay.n_blocks, lay.block), dtype)
+    return NewtonCache(fac, srow, np.zeros((), bool), np.zeros((), np.int32))
 
 
 def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: float,

@@ -117,27 +117,42 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, t_start, n_frames: int,
             return (c, c[0].mu, jnp.zeros(()), jnp.zeros((), int), jnp.zeros((), int),
                     _no_event())
 
-        c2, mu, half, it, fails, ev = jax.lax.cond(k < n_valid, active, idle, c)
-        st, w = c
-        f = frame(sys, st, mu)
-        # the inlet reaction at t_k is an impulse over [t_k − Δt/2, t_k + Δt/2]: its first
-        # half belongs to the energy budget up to t_k
-        half = jnp.where(st.t > t_start + 0.5 * integ.dt, half, 0.0)  # nothing before t0
-        f["energy_inflow_work"] = w["inflow"] + half + w["outlet"]
-        f["energy_dissipated"] = -w["dissipation"]
-        f["energy_load_work"] = w["loads"]
-        f["newton_iterations"] = it
-        f["newton_failures"] = fails
-        # first step of this frame interval with K_eff < 0 (inf/−1 if none)
-        f["illposed_margin"], f["illposed_time"], f["illposed_element"], \
-            f["illposed_pressure"] = ev
-        if watch:
-            # explicit pressure-couple frequency of the frame's state (step limit Δt ω_p < 2)
-            from flexitube.dynamics.wellposed import pressure_couple_frequency
+        def record(c, mu, half, it, fails, ev):
+            st, w = c
+            f = frame(sys, st, mu)
+            # the inlet reaction at t_k is an impulse over [t_k − Δt/2, t_k + Δt/2]: its
+            # first half belongs to the energy budget up to t_k
+            half = jnp.where(st.t > t_start + 0.5 * integ.dt, half, 0.0)  # nothing before t0
+            f["energy_inflow_work"] = w["inflow"] + half + w["outlet"]
+            f["energy_dissipated"] = -w["dissipation"]
+            f["energy_load_work"] = w["loads"]
+            f["newton_iterations"] = it
+            f["newton_failures"] = fails
+            # first step of this frame interval with K_eff < 0 (inf/−1 if none)
+            f["illposed_margin"], f["illposed_time"], f["illposed_element"], \
+                f["illposed_pressure"] = ev
+            if watch:
+                # explicit pressure-couple frequency of the frame's state (step limit
+                # Δt ω_p < 2)
+                from flexitube.dynamics.wellposed import pressure_couple_frequency
 
-            f["pressure_couple_omega"] = pressure_couple_frequency(sys, st.config, mu)
-        else:
-            f["pressure_couple_omega"] = jnp.zeros(())
+                f["pressure_couple_omega"] = pressure_couple_frequency(sys, st.config, mu)
+            else:
+                f["pressure_couple_omega"] = jnp.zeros(())
+            return f
+
+        def step_and_record(c):
+            c2, mu, half, it, fails, ev = active(c)
+            return c2, record(c, mu, half, it, fails, ev)
+
+        def skip(c):
+            # frames past the run's end are discarded: no diagnostics computed for them
+            # (a short run in a 64-frame chunk costs its own frames only)
+            f = jax.eval_shape(lambda c: record(c, *idle(c)[1:]), c)
+            return c, jax.tree.map(lambda a: jnp.zeros(a.shape, a.dtype), f)
+
+        c2, f = jax.lax.cond(k < n_valid, step_and_record, skip, c)
+        st, w = c
         # frames keep the plain state (an integrator's solver cache stays in the carry only)
         st_plain = st.without_cache() if hasattr(st, "without_cache") else st
         return c2, (f, (st_plain, w))
