@@ -193,7 +193,9 @@ def steel(py, n, t1, targets, pe_fracs=(0.9, 0.45)):
 
     res = {"n": n, "t1": t1}
     imp = []
-    for k in (5, 10, 20, 50, 100, 200):
+    # a fine ladder near PyElastica's error floor (≈ 3.5 %), so the cheapest run meeting a
+    # target is not overstated by a factor-2 gap between rungs
+    for k in (5, 8, 10, 11, 12, 13, 14, 16, 20, 50, 100, 200):
         integ = ImplicitMidpoint(t1 / k)
         tip_history(s, integ, t1, samples)  # compile (once) / warm up
         walls, e = [], None
