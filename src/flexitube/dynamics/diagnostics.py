@@ -32,11 +32,13 @@ def momenta(sys: TubeSystem, cfg, p):
     return lin, ang
 
 
-def frame(sys: TubeSystem, state: State, mu=None) -> dict:
-    """Results-contract fields of one state (JAX arrays); ``mu`` defaults to ``state.mu``."""
+def frame(sys: TubeSystem, state: State, mu=None, mass_factor=None) -> dict:
+    """Results-contract fields of one state (JAX arrays); ``mu`` defaults to ``state.mu``;
+    ``mass_factor`` (:func:`~flexitube.dynamics.state.mass_factor`, tubes without fluid) saves
+    refactorising the mass matrix for every frame."""
     cfg, p = state.config, state.momentum
     mu = state.mu if mu is None else mu
-    vel, _ = project_velocity(sys, cfg, p, state.t)
+    vel, _ = project_velocity(sys, cfg, p, state.t, mass_factor)
     G, On = dd.strains(sys, cfg)
     T, U, Ug = energies(sys, cfg, vel)
     lin, ang = momenta(sys, cfg, dd.momentum(sys, cfg, vel))

@@ -95,7 +95,7 @@ _JACOBIAN = ("reuse", "step", "iteration")
 
 
 @partial(jax.tree_util.register_dataclass, data_fields=["dt"],
-         meta_fields=["tol", "max_iter", "jacobian", "refresh_rate"])
+         meta_fields=["tol", "max_iter", "jacobian", "refresh_rate", "refresh_cost"])
 @dataclasses.dataclass(frozen=True)
 class ImplicitMidpoint:
     """Variational midpoint integrator on SO(3) with SHAKE/RATTLE constraints.
@@ -109,9 +109,10 @@ class ImplicitMidpoint:
     * ``"reuse"`` (default) -- chord Newton with the factorised banded Jacobian kept across
       iterations *and steps* (carried by an :class:`ImplicitState`, see :meth:`prepare`;
       :func:`~flexitube.dynamics.simulate.simulate` does this), re-evaluated at the current
-      iterate when the contraction factor of the iteration exceeds ``refresh_rate``
-      (:func:`~flexitube.dynamics.newton.chord_newton`). Given a plain ``State`` it behaves
-      like ``"step"``.
+      iterate when the contraction factor of the iteration exceeds ``refresh_rate``, or
+      when the chord iteration would need more than ``refresh_cost`` further iterations at
+      its observed rate (:func:`~flexitube.dynamics.newton.chord_newton`). Given a plain
+      ``State`` it behaves like ``"step"``.
     * ``"step"`` -- a fresh Jacobian at every step's predictor, kept for that step's
       iterations (simplified Newton).
     * ``"iteration"`` -- full Newton (a fresh Jacobian at every iterate; reference).
@@ -121,7 +122,8 @@ class ImplicitMidpoint:
     tol: float = 1e-12
     max_iter: int = 25
     jacobian: str = "reuse"
-    refresh_rate: float = 0.25
+    refresh_rate: float = 0.5
+    refresh_cost: float = 15.0
     order = 2
 
     def __post_init__(self):
@@ -132,6 +134,9 @@ class ImplicitMidpoint:
                                  self.jacobian)
         if not 0.0 < float(self.refresh_rate) < 1.0:
             raise ParameterError("refresh_rate", "must be in (0, 1)", self.refresh_rate)
+        if not float(self.refresh_cost) >= 1.0:
+            raise ParameterError("refresh_cost", "must be >= 1 (chord iterations)",
+                                 self.refresh_cost)
 
     def _problem(self, sys: TubeSystem, state: State):
         """The step's Newton problem: (F, X0, layout, X -> (cfg1, mu))."""
@@ -205,7 +210,7 @@ class ImplicitMidpoint:
         if cache is not None and self.jacobian == "reuse":
             X, it, err, ok, (p1, a0), cache, nj = chord_newton(
                 F_full, X0, lay, sys.cyclic, cache, tol=self.tol, max_iter=self.max_iter,
-                rate=self.refresh_rate)
+                rate=self.refresh_rate, refresh_cost=self.refresh_cost)
         else:
             full = self.jacobian == "iteration"
             X, it, err, ok, (p1, a0) = newton(F_full, X0, lay, sys.cyclic, tol=self.tol,

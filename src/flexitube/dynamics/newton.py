@@ -126,15 +126,20 @@ def empty_cache(lay: Layout, cyclic: bool, dtype=jnp.float64) -> NewtonCache:
 
 
 def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: float,
-                 max_iter: int, rate: float = 0.25):
+                 max_iter: int, rate: float = 0.5, refresh_cost: float = 15.0):
     """Chord Newton for F(X)[0] = 0 from X0 with the Newton matrix of ``cache``.
 
     Iteration k solves J_c δX_k = F(X_k) with the cached factorisation J_c and sets
     X_{k+1} = X_k − δX_k. The Jacobian is re-evaluated at the current iterate X_k (and δX_k
-    recomputed with it, from the same residual) when the cache is empty, or when
-    θ_k = |δX_k|/|δX_{k−1}| > ``rate`` and the next update is not expected to converge
-    (θ_k |δX_k| > tol) — i.e. when the stale matrix has become a poor approximation. After a
-    refresh the contraction is quadratic again (full Newton in the worst case).
+    recomputed with it, from the same residual) when the cache is empty, or when the next
+    update is not expected to converge (θ_k |δX_k| > tol, θ_k = |δX_k|/|δX_{k−1}|) and either
+    θ_k > ``rate`` (the stale matrix has become a poor approximation) or the chord iteration
+    would still need more than ``refresh_cost`` iterations, log(tol/|δX_k|)/log θ_k, at that
+    rate — a refresh (the colour jvps and the factorisation) costs about as much as
+    ``refresh_cost`` chord iterations (≈ 13 at N = 100, B = 6, benchmarks/README.md).
+    A slow but steady contraction (θ ≈ 0.2 from far away, as on rings) is then refreshed
+    instead of taking 12–15 iterations. After a refresh the contraction is quadratic again
+    (full Newton in the worst case).
 
     Returns (X, iterations, last scaled update, converged, aux(X), new cache, Jacobian
     evaluations in this solve); X and aux as in :func:`newton`.
@@ -151,8 +156,11 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
         dX = _solve(lay, fac, srow, R)
         e = _err_of(lay, dX)
         theta = e / jnp.maximum(e_prev, 1e-300)
+        # chord iterations still needed at this rate (θ < 1; inf when not contracting)
+        remaining = jnp.log(tol / jnp.maximum(e, 1e-300)) / jnp.log(
+            jnp.clip(theta, 1e-300, 1.0 - 1e-12))
         stale = ((it == 0) & (nj == 0) & ~cache.valid) | (e == jnp.inf) | (
-            (it > 0) & (theta > rate) & (theta * e > tol))
+            (it > 0) & (theta * e > tol) & ((theta > rate) | (remaining > refresh_cost)))
 
         def refresh(_):
             fac2, s2 = _factor(F, X, lay, cyclic)
@@ -173,8 +181,14 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
     return X, it, err, ok, aux, new, nj
 
 
-def linear_solve(F, lay: Layout, cyclic: bool, X0):
-    """Solve an affine F(X) = 0 exactly (one Newton step from X0); F returns the residual."""
-    G = lambda X: (F(X), None)  # noqa: E731
-    fac, s = _factor(G, X0, lay, cyclic)
+def linear_factor(F, lay: Layout, cyclic: bool, X0):
+    """Factorised (row-equilibrated) matrix of an affine F (its Jacobian at X0), for
+    :func:`linear_solve` when the same matrix serves several right-hand sides."""
+    return _factor(lambda X: (F(X), None), X0, lay, cyclic)
+
+
+def linear_solve(F, lay: Layout, cyclic: bool, X0, factor=None):
+    """Solve an affine F(X) = 0 exactly (one Newton step from X0); F returns the residual.
+    ``factor`` = :func:`linear_factor` of the same matrix, if already known."""
+    fac, s = linear_factor(F, lay, cyclic, X0) if factor is None else factor
     return X0 - _solve(lay, fac, s, F(X0))

@@ -24,7 +24,7 @@ import numpy as np
 from flexitube._jax import jnp
 from flexitube.dynamics.diagnostics import frame
 from flexitube.dynamics.discrete import inflow_flux
-from flexitube.dynamics.state import State
+from flexitube.dynamics.state import State, mass_factor
 from flexitube.dynamics.system import TubeSystem
 from flexitube.errors import ParameterError
 
@@ -97,6 +97,9 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, t_start, n_frames: int,
     advances ``save_every`` (traced) steps. Static chunk sizes → one compile per system
     structure, whatever the run length or saving interval."""
 
+    # without fluid the mass matrix is constant: factorise it once for all the chunk's frames
+    mfac = None if sys.has_fluid else mass_factor(sys, carry[0].config, carry[0].t)
+
     def frame_body(c, k):
         def active(c):
             # one copy of the step in the compiled graph (compile time, −25–35 %): the
@@ -119,7 +122,7 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, t_start, n_frames: int,
 
         def record(c, mu, half, it, fails, ev):
             st, w = c
-            f = frame(sys, st, mu)
+            f = frame(sys, st, mu, mfac)
             # the inlet reaction at t_k is an impulse over [t_k − Δt/2, t_k + Δt/2]: its
             # first half belongs to the energy budget up to t_k
             half = jnp.where(st.t > t_start + 0.5 * integ.dt, half, 0.0)  # nothing before t0

@@ -19,7 +19,7 @@ from flexitube._jax import jnp
 from flexitube.dynamics import discrete as dd
 from flexitube.dynamics.discrete import Config, Tangent
 from flexitube.dynamics.layout import from_cells, inlet_slot, make_layout, to_cells
-from flexitube.dynamics.newton import linear_solve
+from flexitube.dynamics.newton import linear_factor, linear_solve
 from flexitube.dynamics.system import TubeSystem
 from flexitube.errors import ParameterError
 from flexitube.model.rotations import quat_exp
@@ -85,10 +85,9 @@ def _consistent_config(sys, r, q):
     return cfg
 
 
-@jax.jit
-def project_velocity(sys: TubeSystem, cfg: Config, p: Tangent, t) -> tuple[Tangent, jax.Array]:
-    """Velocities of (q, p): solve M v + Gᵀλ = p, G v = 0, with supports at rest and the
-    prescribed inlet flux (RATTLE projection). Returns (v, λ)."""
+def _velocity_problem(sys: TubeSystem, cfg: Config, p: Tangent, t):
+    """(F, layout, prescribed values) of the constrained Legendre transform M v + Gᵀλ = p,
+    G v = 0 with supports at rest and the prescribed inlet flux (affine in (v, λ))."""
     lay = make_layout(sys)
     fixed = jnp.asarray(lay.fixed)
     presc = jnp.zeros((lay.n_cells, lay.cell))
@@ -111,7 +110,25 @@ def project_velocity(sys: TubeSystem, cfg: Config, p: Tangent, t) -> tuple[Tange
         R = to_cells(lay, sys, A.r, A.w, A.chi, gv)
         return jnp.where(fixed, Y - presc, R)
 
-    Y = linear_solve(F, lay, sys.cyclic, presc)
+    return F, lay, presc
+
+
+def mass_factor(sys: TubeSystem, cfg: Config, t):
+    """Factorised matrix of :func:`project_velocity` at ``cfg``. Without fluid the mass
+    matrix does not depend on the configuration (|Λᵀṙ| = |ṙ|, body inertia), so one factor
+    serves every state of a run (``simulate`` computes it once per chunk)."""
+    F, lay, presc = _velocity_problem(sys, cfg, dd.zeros_like_tangent(cfg), t)
+    return linear_factor(F, lay, sys.cyclic, presc)
+
+
+@jax.jit
+def project_velocity(sys: TubeSystem, cfg: Config, p: Tangent, t,
+                     factor=None) -> tuple[Tangent, jax.Array]:
+    """Velocities of (q, p): solve M v + Gᵀλ = p, G v = 0, with supports at rest and the
+    prescribed inlet flux (RATTLE projection). Returns (v, λ). ``factor``: the matrix's
+    :func:`mass_factor`, when known (tubes without fluid)."""
+    F, lay, presc = _velocity_problem(sys, cfg, p, t)
+    Y = linear_solve(F, lay, sys.cyclic, presc, factor)
     vr, vw, vc, lam = from_cells(lay, sys, Y)
     return Tangent(vr, vw, vc), lam
 
