@@ -91,11 +91,14 @@ def _one_step(sys, integ, carry, watch=False):
     return (new, w), (info["mu"], half, ev), stats
 
 
-def _run_chunk(sys, integ, carry, n_valid, save_every, t_start, n_frames: int,
+def _run_chunk(sys, integ, carry, n_valid, save_every, last_steps, t_start, n_frames: int,
                watch: bool = False):
     """``n_frames`` (static) frames, of which the first ``n_valid`` are computed; each frame
-    advances ``save_every`` (traced) steps. Static chunk sizes → one compile per system
-    structure, whatever the run length or saving interval."""
+    advances ``save_every`` (traced) steps, the last one ``last_steps``: ``save_every`` when
+    another chunk follows (it starts there), 1 at the end of the run (the step from the
+    final state only supplies that frame's μ and inlet half-work; the state it reaches is
+    discarded). Static chunk sizes → one compile per system structure, whatever the run
+    length or saving interval."""
 
     # without fluid the mass matrix is constant: factorise it once for all the chunk's frames
     mfac = None if sys.has_fluid else mass_factor(sys, carry[0].config, carry[0].t)
@@ -113,7 +116,8 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, t_start, n_frames: int,
 
             init = (c, jnp.zeros((), int), jnp.zeros((), int), _no_event(), c[0].mu,
                     jnp.zeros(()))
-            c2, it, fails, ev, mu, half = jax.lax.fori_loop(0, save_every, inner, init)
+            trips = jnp.where(k == n_valid - 1, last_steps, save_every)
+            c2, it, fails, ev, mu, half = jax.lax.fori_loop(0, trips, inner, init)
             return c2, mu, half, it, fails, ev
 
         def idle(c):
@@ -171,7 +175,7 @@ def _no_event():
             jnp.asarray(jnp.nan))
 
 
-_run_chunk_jit = jax.jit(_run_chunk, static_argnums=(6, 7))
+_run_chunk_jit = jax.jit(_run_chunk, static_argnums=(7, 8))
 
 
 def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
@@ -203,12 +207,15 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
     final = state0
     while done < n_frames_total:
         nf = min(chunk_frames, n_frames_total - done)
+        final_chunk = done + nf == n_frames_total
         carry_end, last, frames = _run_chunk_jit(system, integrator, carry, nf, save_every,
-                                                 t0, chunk_frames, watch)
+                                                 1 if final_chunk else save_every, t0,
+                                                 chunk_frames, watch)
         frames = {k: np.asarray(v)[:nf] for k, v in frames.items()}
         done += nf
         # the chunk ran save_every steps past its last frame; keep going from there unless
-        # this was the final frame (t1), in which case the state at t1 is `last`
+        # this was the final frame (t1, one step past it), in which case the state at t1 is
+        # `last`
         final = last[0]
         carry = carry_end
         stats["steps"] = (done - 1) * save_every
