@@ -171,14 +171,16 @@ def loop_seconds(sys_, integ, steps, kmax, repeat=3):
     return float(np.median(ts))
 
 
-def steel(py, n, t1, targets, pe_fracs=(0.9, 0.45)):
+def steel(py, n, t1, targets, pe_fracs=(0.9, 0.45), tol=1e-12):
     """Time to solution at equal accuracy on the steel rod: tip-deflection history over
     [0, t1] against a converged reference (ImplicitMidpoint, Δt = t1/20000); error = max
     |z − z_ref| / max |z_ref|. For each accuracy target, the cheapest run of each code whose
     error is ≤ the target: flexitube's ImplicitMidpoint over a ladder of step counts (wall
-    time after compilation; Δt is traced, so one compilation serves the whole ladder),
-    PyElastica's PositionVerlet at fractions of the stable step (after numba warm-up).
-    ``None`` as a target means PyElastica's best error over its runs."""
+    time after compilation, median of 5; Δt is traced, so one compilation serves the whole
+    ladder), PyElastica's PositionVerlet at fractions of the stable step (after numba
+    warm-up, median of 3); each code's run with the fewest steps meeting the target.
+    ``None`` as a target means PyElastica's best error over its runs. ``tol``: the Newton
+    tolerance of flexitube's runs (a solver setting, like Δt: the error is measured)."""
     from flexitube.dynamics import ExplicitVerlet, ImplicitMidpoint, initial_state
 
     E, rho = 200e9, 7850.0
@@ -191,29 +193,29 @@ def steel(py, n, t1, targets, pe_fracs=(0.9, 0.45)):
         zi = np.interp(tr, t, x[:, 2])
         return float(np.abs(zi - xr[:, 2]).max() / scale)
 
-    res = {"n": n, "t1": t1}
+    res = {"n": n, "t1": t1, "tol": tol}
     imp = []
     # a fine ladder near PyElastica's error floor (≈ 3.5 %), so the cheapest run meeting a
     # target is not overstated by a factor-2 gap between rungs
     for k in (5, 8, 10, 11, 12, 13, 14, 16, 20, 50, 100, 200):
-        integ = ImplicitMidpoint(t1 / k)
+        integ = ImplicitMidpoint(t1 / k, tol=tol)
         tip_history(s, integ, t1, samples)  # compile (once) / warm up
         walls, e = [], None
-        for _ in range(3):
+        for _ in range(5):
             t, x, wall = tip_history(s, integ, t1, samples)
             walls.append(wall)
             e = err(t, x)
         imp.append({"steps": k, "dt": t1 / k, "error": e, "seconds": float(np.median(walls))})
     # the bare loop, timed like PyElastica's (one compilation: Δt and the step count traced)
     for r in imp:
-        r["loop_seconds"] = loop_seconds(s, ImplicitMidpoint(t1 / r["steps"]), r["steps"],
+        r["loop_seconds"] = loop_seconds(s, ImplicitMidpoint(t1 / r["steps"], tol=tol), r["steps"],
                                          max(q["steps"] for q in imp))
     res["implicit"] = imp
     sl = rod_system(n, E, rho, lumped=True)
     dts = ExplicitVerlet.stable_time_step(sl, initial_state(sl))
     pes = []
     for frac in pe_fracs:
-        pe = elastica(py, n, frac * dts, t1, E, rho, samples=samples, repeat=1)
+        pe = elastica(py, n, frac * dts, t1, E, rho, samples=samples, repeat=3)
         tip = np.asarray(pe["tip"])
         pes.append({"dt": frac * dts, "fraction_of_stable": frac, "steps": pe["steps"],
                     "seconds": pe["seconds_per_step"] * pe["steps"],
@@ -227,9 +229,10 @@ def steel(py, n, t1, targets, pe_fracs=(0.9, 0.45)):
         if not ok_i or not ok_p:
             res["comparisons"].append({"target": target, "speedup": None})
             continue
-        bi = min(ok_i, key=lambda r: r["seconds"])
-        bp = min(ok_p, key=lambda r: r["seconds"])
-        bl = min(ok_i, key=lambda r: r["loop_seconds"])
+        # the run with the fewest steps meeting the target (cost grows with the step count;
+        # taking the cheapest *measured* run instead would pick rungs by their timing noise)
+        bi = bl = min(ok_i, key=lambda r: r["steps"])
+        bp = min(ok_p, key=lambda r: r["steps"])
         res["comparisons"].append({"target": target, "implicit_steps": bi["steps"],
                                    "implicit_seconds": bi["seconds"],
                                    "pyelastica_steps": bp["steps"],
@@ -249,6 +252,7 @@ if __name__ == "__main__":
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--t1", type=float, default=0.05)
     ap.add_argument("--implicit-steps", type=int, default=50)
+    ap.add_argument("--tol", type=float, default=1e-12, help="Newton tolerance (steel)")
     ap.add_argument("--targets", type=float, nargs="*", default=[0.036, 0.05, 0.01, 1e-3],
                     help="accuracy targets (besides PyElastica's best error)")
     a = ap.parse_args()
@@ -258,4 +262,4 @@ if __name__ == "__main__":
     elif a.what == "pyelastica":
         explicit_vs_pyelastica(a.elastica_python, a.n or [50, 100, 200], 1e-5)
     else:
-        steel(a.elastica_python, (a.n or [100])[0], a.t1, [None, *a.targets])
+        steel(a.elastica_python, (a.n or [100])[0], a.t1, [None, *a.targets], tol=a.tol)
