@@ -71,3 +71,18 @@ def test_general_inertia_drift_is_second_order_and_conservative():
         assert np.abs(Lam - Lam0).max() < 1e-12
     slope = np.polyfit(np.log([8, 16, 32]), np.log(errs), 1)[0]
     assert -2.2 < slope < -1.8, (slope, errs)
+
+
+def test_axisymmetric_flag_follows_the_tube():
+    # the static flag that selects the exact drift is derived from the rotary inertia, also
+    # when the tube of a system is replaced (a stale True would drop the T₃ correction)
+    from flexitube.dynamics import tube_system
+    from flexitube.model import Tube
+
+    circ = Tube.create(bending_stiffness=1.0, shear_stiffness=10.0, mass_per_length=1.0,
+                       rotary_inertia=[2e-3, 1e-3, 1e-3])
+    s = tube_system(circ, 1.0, 4, lumped_mass=True)
+    assert s.axisymmetric
+    flat = circ.replace(rotary_inertia=jnp.array([2e-3, 1e-3, 0.6e-3]))
+    assert not s.replace(tube=flat).axisymmetric
+    assert not tube_system(flat, 1.0, 4, lumped_mass=True).axisymmetric

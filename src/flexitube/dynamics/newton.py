@@ -126,7 +126,7 @@ def empty_cache(lay: Layout, cyclic: bool, dtype=jnp.float64) -> NewtonCache:
 
 
 def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: float,
-                 max_iter: int, rate: float = 0.5, refresh_cost: float = 15.0):
+                 max_iter: int, rate: float, refresh_cost: float):
     """Chord Newton for F(X)[0] = 0 from X0 with the Newton matrix of ``cache``.
 
     Iteration k solves J_c δX_k = F(X_k) with the cached factorisation J_c and sets
@@ -136,7 +136,8 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
     θ_k > ``rate`` (the stale matrix has become a poor approximation) or the chord iteration
     would still need more than ``refresh_cost`` iterations, log(tol/|δX_k|)/log θ_k, at that
     rate — a refresh (the colour jvps and the factorisation) costs about as much as
-    ``refresh_cost`` chord iterations (≈ 13 at N = 100, B = 6, benchmarks/README.md).
+    ``refresh_cost`` chord iterations (≈ 13 at N = 100, B = 6, benchmarks/README.md; the
+    defaults are :class:`~flexitube.dynamics.implicit.ImplicitMidpoint`'s).
     A slow but steady contraction (θ ≈ 0.2 from far away, as on rings) is then refreshed
     instead of taking 12–15 iterations. After a refresh the contraction is quadratic again
     (full Newton in the worst case).

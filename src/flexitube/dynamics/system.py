@@ -271,12 +271,26 @@ class TubeSystem:
         return (np.arange(self.n_elements) + 0.5) * float(self.length) / self.n_elements
 
     def replace(self, **changes) -> TubeSystem:
-        """Copy with fields changed (values only; structure changes need tube_system)."""
+        """Copy with fields changed (values only; structure changes need tube_system). A new
+        ``tube`` also updates the derived ``axisymmetric`` flag (its rotary inertia)."""
+        if "tube" in changes:
+            changes.setdefault("axisymmetric", _axisymmetric(changes["tube"]))
         return dataclasses.replace(self, **changes)
 
     def with_flow_speed(self, speed: float) -> TubeSystem:
         """Copy with a constant inflow speed (m/s), keeping the structure."""
         return dataclasses.replace(self, inflow=Inflow.constant_speed(speed))
+
+
+def _axisymmetric(tube: Tube) -> bool:
+    """J₂ = J₃ (every circular section): the explicit drift is then the exact free-rigid-body
+    flow and skips its T₃ correction (explicit.py). False — the general drift, correct for
+    any J — when the inertia is not concrete (traced)."""
+    try:
+        J = np.asarray(tube.rotary_inertia)
+    except jax.errors.TracerArrayConversionError:
+        return False
+    return bool(J[1] == J[2])
 
 
 def _uses_curvature(law) -> bool:
@@ -402,8 +416,5 @@ def tube_system(
                              or float(drag_rotational) > 0 or len(loads) > 0
                              or inflow is not None),
         lumped_mass=bool(lumped_mass),
-        # J₂ = J₃ (every circular section): the explicit drift is then the exact
-        # free-rigid-body flow and skips the T₃ correction (explicit.py)
-        axisymmetric=bool(np.asarray(tube.rotary_inertia)[1]
-                          == np.asarray(tube.rotary_inertia)[2]),
+        axisymmetric=_axisymmetric(tube),
     )
