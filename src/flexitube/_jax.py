@@ -1,12 +1,25 @@
 """JAX configuration shared by every numerical module.
 
 flexitube's accuracy targets (critical speeds to 1e-6, energy drift at round-off) need
-double precision, so float64 is switched on before any array is created.
+double precision, so float64 is switched on before any array is created. The CPU backend is
+created here with a one-thread XLA pool (:mod:`flexitube._cpu_threads`: faster for
+flexitube's many small kernels; ``FLEXITUBE_CPU_THREADS`` changes it).
 """
 
 import jax
 
+from flexitube import _cpu_threads
+
 jax.config.update("jax_enable_x64", True)
+try:
+    CPU_POOL_SIZED = _cpu_threads.init_cpu_backend(jax)
+except ValueError as exc:  # a bad FLEXITUBE_CPU_THREADS: the CLI's one-line error, exit 2
+    if not _cpu_threads.invoked_as_cli():
+        raise
+    import sys
+
+    print(f"flexitube: error: {exc}", file=sys.stderr)
+    raise SystemExit(2) from None
 
 import jax.numpy as jnp  # noqa: E402  (must come after enabling x64)
 

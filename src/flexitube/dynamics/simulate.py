@@ -95,10 +95,11 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, last_steps, t_start, n_fr
                watch: bool = False):
     """``n_frames`` (static) frames, of which the first ``n_valid`` are computed; each frame
     advances ``save_every`` (traced) steps, the last one ``last_steps``: ``save_every`` when
-    another chunk follows (it starts there), 1 at the end of the run (the step from the
-    final state only supplies that frame's μ and inlet half-work; the state it reaches is
-    discarded). Static chunk sizes → one compile per system structure, whatever the run
-    length or saving interval."""
+    another chunk follows (it starts there); at the end of the run 1 with fluid (the step
+    from the final state only supplies that frame's μ and inlet half-work; the state it
+    reaches is discarded) and 0 without (no μ, no inflow: that step would be pure cost, one
+    implicit step in a 12-step run). Static chunk sizes → one compile per system structure,
+    whatever the run length or saving interval."""
 
     # without fluid the mass matrix is constant: factorise it once for all the chunk's frames
     mfac = None if sys.has_fluid else mass_factor(sys, carry[0].config, carry[0].t)
@@ -208,9 +209,9 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
     while done < n_frames_total:
         nf = min(chunk_frames, n_frames_total - done)
         final_chunk = done + nf == n_frames_total
+        last_steps = int(system.has_fluid) if final_chunk else save_every
         carry_end, last, frames = _run_chunk_jit(system, integrator, carry, nf, save_every,
-                                                 1 if final_chunk else save_every, t0,
-                                                 chunk_frames, watch)
+                                                 last_steps, t0, chunk_frames, watch)
         frames = {k: np.asarray(v)[:nf] for k, v in frames.items()}
         done += nf
         # the chunk ran save_every steps past its last frame; keep going from there unless
