@@ -14,6 +14,7 @@ Script, not a test: prints JSON lines; results are pasted into benchmarks/README
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import subprocess
 import sys
@@ -76,6 +77,7 @@ def time_steps(sys_, integ, steps, repeat=3, state=None):
     jax.block_until_ready(out)
     ts, cs = [], []
     for _ in range(repeat):
+        gc.collect()  # every timed run starts from the same collector state (both codes)
         t0, c0 = time.perf_counter(), time.process_time()
         out = run(st)
         jax.block_until_ready(out)
@@ -135,6 +137,7 @@ def tip_history(sys_, integ, t1, samples):
     steps = int(round(t1 / float(integ.dt)))
     every = max(1, steps // samples)
     st0 = initial_state(sys_)  # set-up, like PyElastica's rod construction (not timed there)
+    gc.collect()
     t0 = time.perf_counter()
     sol = simulate(sys_, integ, st0, t1=t1, save_every=every)
     wall = time.perf_counter() - t0
@@ -166,6 +169,7 @@ def loop_seconds(sys_, integ, steps, kmax, repeat=3):
     jax.block_until_ready(run(st, steps))
     ts = []
     for _ in range(repeat):
+        gc.collect()
         t0 = time.perf_counter()
         jax.block_until_ready(run(st, steps))
         ts.append(time.perf_counter() - t0)
@@ -177,7 +181,7 @@ def steel(py, n, t1, targets, pe_fracs=(0.9, 0.45), tol=1e-12):
     [0, t1] against a converged reference (ImplicitMidpoint, Δt = t1/20000); error = max
     |z − z_ref| / max |z_ref|. For each accuracy target, the cheapest run of each code whose
     error is ≤ the target: flexitube's ImplicitMidpoint over a ladder of step counts (wall
-    time after compilation, median of 5; Δt is traced, so one compilation serves the whole
+    time after compilation, median of 9; Δt is traced, so one compilation serves the whole
     ladder), PyElastica's PositionVerlet at fractions of the stable step (after numba
     warm-up, median of 3); each code's run with the fewest steps meeting the target.
     ``None`` as a target means PyElastica's best error over its runs. ``tol``: the Newton
@@ -202,7 +206,7 @@ def steel(py, n, t1, targets, pe_fracs=(0.9, 0.45), tol=1e-12):
         integ = ImplicitMidpoint(t1 / k, tol=tol)
         tip_history(s, integ, t1, samples)  # compile (once) / warm up
         walls, e = [], None
-        for _ in range(5):
+        for _ in range(9):
             t, x, wall = tip_history(s, integ, t1, samples)
             walls.append(wall)
             e = err(t, x)
@@ -210,7 +214,7 @@ def steel(py, n, t1, targets, pe_fracs=(0.9, 0.45), tol=1e-12):
     # the bare loop, timed like PyElastica's (one compilation: Δt and the step count traced)
     for r in imp:
         r["loop_seconds"] = loop_seconds(s, ImplicitMidpoint(t1 / r["steps"], tol=tol), r["steps"],
-                                         max(q["steps"] for q in imp))
+                                         max(q["steps"] for q in imp), repeat=9)
     res["implicit"] = imp
     sl = rod_system(n, E, rho, lumped=True)
     dts = ExplicitVerlet.stable_time_step(sl, initial_state(sl))

@@ -7,6 +7,7 @@ released from the horizontal under gravity, no damping. Prints one JSON line:
 """
 
 import argparse
+import gc
 import json
 import time
 
@@ -35,6 +36,7 @@ def run(n, dt, t1, E, rho, samples, repeat):
         every = max(1, steps // samples)
         t = 0.0
         tip = [[0.0, *rod.position_collection[:, -1]]]
+        gc.collect()  # as on the flexitube side: each timed run from the same collector state
         t0, c0 = time.perf_counter(), time.process_time()
         for k in range(steps):
             t = stepper.step(sim, t, dt)
