@@ -144,10 +144,10 @@ def tip_history(sys_, integ, t1, samples):
     return sol["time"], sol["position"][:, -1, :], wall
 
 
-def loop_seconds(sys_, integ, steps, kmax, repeat=3):
-    """Wall time (s) of the bare time-stepping loop (jitted, after compilation) recording the
-    tip at every step, as PyElastica's loop does: no frames, energies or Python work. The
-    step count is traced (one compilation for every ``steps`` ≤ ``kmax``)."""
+def bare_loop(sys_, integ, steps, kmax):
+    """A zero-argument callable that runs the bare time-stepping loop (jitted and compiled
+    here) recording the tip at every step, as PyElastica's loop does — no frames, energies
+    or Python work — and returns its wall time (s)."""
     import jax
 
     from flexitube._jax import jnp
@@ -167,13 +167,25 @@ def loop_seconds(sys_, integ, steps, kmax, repeat=3):
         return jax.lax.fori_loop(0, k, body, (s, jnp.zeros((kmax, 3))))[1]
 
     jax.block_until_ready(run(st, steps))
-    ts = []
-    for _ in range(repeat):
+
+    def timed():
         gc.collect()
         t0 = time.perf_counter()
         jax.block_until_ready(run(st, steps))
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts))
+        return time.perf_counter() - t0
+
+    return timed
+
+
+def round_robin(calls, repeat):
+    """Median of the wall times (s) returned by each zero-argument callable, called in turn
+    for ``repeat`` rounds: a slow spell of a shared machine then hits every candidate alike
+    instead of one rung of a ladder."""
+    ts = [[] for _ in calls]
+    for _ in range(repeat):
+        for k, call in enumerate(calls):
+            ts[k].append(call())
+    return [float(np.median(t)) for t in ts]
 
 
 def steel(py, n, t1, targets, pe_fracs=(0.9, 0.45), tol=1e-12):
@@ -181,9 +193,10 @@ def steel(py, n, t1, targets, pe_fracs=(0.9, 0.45), tol=1e-12):
     [0, t1] against a converged reference (ImplicitMidpoint, Δt = t1/20000); error = max
     |z − z_ref| / max |z_ref|. For each accuracy target, the cheapest run of each code whose
     error is ≤ the target: flexitube's ImplicitMidpoint over a ladder of step counts (wall
-    time after compilation, median of 9; Δt is traced, so one compilation serves the whole
-    ladder), PyElastica's PositionVerlet at fractions of the stable step (after numba
-    warm-up, median of 3); each code's run with the fewest steps meeting the target.
+    time after compilation, median of 9 rounds in which every rung runs in turn: round
+    robin, for `simulate()` and for the bare loop), PyElastica's PositionVerlet at
+    fractions of the stable step (after numba warm-up, median of 3); each code's run with
+    the fewest steps meeting the target.
     ``None`` as a target means PyElastica's best error over its runs. ``tol``: the Newton
     tolerance of flexitube's runs (a solver setting, like Δt: the error is measured)."""
     from flexitube.dynamics import ExplicitVerlet, ImplicitMidpoint, initial_state
@@ -202,19 +215,17 @@ def steel(py, n, t1, targets, pe_fracs=(0.9, 0.45), tol=1e-12):
     imp = []
     # a fine ladder near PyElastica's error floor (≈ 3.5 %), so the cheapest run meeting a
     # target is not overstated by a factor-2 gap between rungs
-    for k in (5, 8, 10, 11, 12, 13, 14, 16, 20, 50, 100, 200):
-        integ = ImplicitMidpoint(t1 / k, tol=tol)
-        tip_history(s, integ, t1, samples)  # compile (once) / warm up
-        walls, e = [], None
-        for _ in range(9):
-            t, x, wall = tip_history(s, integ, t1, samples)
-            walls.append(wall)
-            e = err(t, x)
-        imp.append({"steps": k, "dt": t1 / k, "error": e, "seconds": float(np.median(walls))})
-    # the bare loop, timed like PyElastica's (one compilation: Δt and the step count traced)
-    for r in imp:
-        r["loop_seconds"] = loop_seconds(s, ImplicitMidpoint(t1 / r["steps"], tol=tol), r["steps"],
-                                         max(q["steps"] for q in imp), repeat=9)
+    ladder = (5, 8, 10, 11, 12, 13, 14, 16, 20, 50, 100, 200)
+    integs = [ImplicitMidpoint(t1 / k, tol=tol) for k in ladder]
+    for k, integ in zip(ladder, integs, strict=True):
+        t, x, _ = tip_history(s, integ, t1, samples)  # compile (once) / warm up
+        imp.append({"steps": k, "dt": t1 / k, "error": err(t, x)})
+    # rungs timed in turn (round robin), 9 rounds: simulate() and the bare loop
+    sims = [lambda integ=integ: tip_history(s, integ, t1, samples)[2] for integ in integs]
+    loops = [bare_loop(s, integ, k, max(ladder)) for k, integ in zip(ladder, integs,
+                                                                     strict=True)]
+    for r, sec, loop in zip(imp, round_robin(sims, 9), round_robin(loops, 9), strict=True):
+        r["seconds"], r["loop_seconds"] = sec, loop
     res["implicit"] = imp
     sl = rod_system(n, E, rho, lumped=True)
     dts = ExplicitVerlet.stable_time_step(sl, initial_state(sl))
