@@ -74,6 +74,7 @@ def navigation() -> list:
         {"Running and results": "user/results.md"},
         {"Plots, animations, viewer": "user/visualisation.md"},
         {"Tutorial": "user/tutorial.md"},
+        {"Performance": "user/performance.md"},
     ]})
     nav.append({"Gallery": "gallery/index.md"})
     nav.append({"Reference": [{"Case file": "reference/case-file.md"},
