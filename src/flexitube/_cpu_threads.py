@@ -8,9 +8,11 @@ the explicit step 1.4–1.9× faster, the implicit steel benchmark ≈ 1.4× fas
 no slower (benchmarks/README.md, "Round of 2026-12-13 (2)").
 
 How: XLA sizes the pool from the process's CPU affinity when the client is created, and has
-no option for it. So the CPU set is narrowed for the moment the client is created and then
-restored on every thread of the process (threads created meanwhile, e.g. XLA's compiler
-workers, get the original set back, so compilation stays parallel).
+no option for it. So JAX's registered CPU backend factory is wrapped: whenever JAX creates
+the client (its first array; flexitube's module constants make one at import), the CPU set
+is narrowed for that moment and then restored on every thread of the process (threads
+created meanwhile, e.g. XLA's compiler workers, get the original set back, so compilation
+stays parallel). flexitube itself initialises nothing earlier than JAX would.
 
 ``FLEXITUBE_CPU_THREADS`` (environment): the pool size, a positive integer, default 1;
 ``all`` keeps JAX's default (one per CPU). Only effective if flexitube is imported before
@@ -55,20 +57,10 @@ def _tasks() -> list[int]:
         return []
 
 
-def init_cpu_backend(jax) -> bool:
-    """Create JAX's backends with an XLA CPU pool of :func:`requested_threads` threads.
-    Returns True if the pool was sized here, False if JAX's default applies (not Linux,
-    ``all``, a backend already initialised, or as many threads as CPUs requested)."""
-    n = requested_threads()
-    if n is None or not hasattr(os, "sched_setaffinity"):
-        return False
-    from jax._src import xla_bridge
-
-    if xla_bridge.backends_are_initialized():
-        return False
+def _narrowed(n: int, create):
+    """``create()`` run with this thread's CPU set narrowed to its first ``n`` CPUs (threads
+    it starts inherit that set), then every thread's CPU set restored."""
     cpus = sorted(os.sched_getaffinity(0))
-    if n >= len(cpus):
-        return False
     before = {}
     for tid in _tasks():
         try:
@@ -77,11 +69,30 @@ def init_cpu_backend(jax) -> bool:
             pass
     os.sched_setaffinity(0, cpus[:n])
     try:
-        jax.devices()
+        return create()
     finally:
         for tid in _tasks():
             try:
                 os.sched_setaffinity(tid, before.get(tid, cpus))
             except OSError:  # a thread that ended meanwhile
                 pass
+
+
+def init_cpu_backend(jax) -> bool:
+    """Make JAX create its CPU client with an XLA pool of :func:`requested_threads` threads
+    (wraps the registered CPU backend factory; nothing is created here). Returns True if it
+    will, False if JAX's default applies (not Linux, ``all``, the CPU backend already
+    created, or at least as many threads as CPUs requested)."""
+    n = requested_threads()
+    if n is None or not hasattr(os, "sched_setaffinity"):
+        return False
+    if n >= len(os.sched_getaffinity(0)):
+        return False
+    from jax._src import xla_bridge
+
+    reg = xla_bridge._backend_factories.get("cpu")
+    if reg is None or xla_bridge.backends_are_initialized():
+        return False
+    create = reg.factory
+    reg.factory = lambda: _narrowed(n, create)
     return True

@@ -1,9 +1,10 @@
 """JAX configuration shared by every numerical module.
 
 flexitube's accuracy targets (critical speeds to 1e-6, energy drift at round-off) need
-double precision, so float64 is switched on before any array is created. The CPU backend is
-created here with a one-thread XLA pool (:mod:`flexitube._cpu_threads`: faster for
-flexitube's many small kernels; ``FLEXITUBE_CPU_THREADS`` changes it).
+double precision, so float64 is switched on before any array is created. JAX's CPU backend
+is then created (when JAX first needs it) with a one-thread XLA pool
+(:mod:`flexitube._cpu_threads`: faster for flexitube's many small kernels;
+``FLEXITUBE_CPU_THREADS`` changes it).
 """
 
 import jax
