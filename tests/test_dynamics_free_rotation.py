@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 
 from flexitube._jax import jnp
 from flexitube.dynamics.explicit import _free_rotation
-from flexitube.model.rotations import quat_mul
+from flexitube.model.rotations import half_angle_cos_sinc, quat_mul
 
 
 def _reference(q0, pi0, J, t):
@@ -42,12 +42,14 @@ Q0 = np.array([0.8, 0.2, -0.4, 0.4]) / np.linalg.norm([0.8, 0.2, -0.4, 0.4])
 PI0 = np.array([0.7, -1.3, 0.9])
 
 
-def test_axisymmetric_drift_is_the_exact_flow():
+@pytest.mark.parametrize("steps", [1, 40])
+def test_axisymmetric_drift_is_the_exact_flow(steps):
     J = np.array([2.0, 1.0, 1.0])  # circular section: polar = 2 × bending inertia
     q_ref, pi_ref = _reference(Q0, PI0, J, 1.7)
     for axisymmetric in (True, False):  # the general path's T₃ rotations are by zero here
-        # one step of length 1.7 (3 radians of precession)
-        q, pi = _flow(Q0, PI0, J, 1.7, 1, axisymmetric)
+        # 1.7 s = 3 radians of precession: in one step (angles > 1 rad, libm sin/cos) or in
+        # 40 (0.08 rad per step, the series branch); an exact flow composes exactly
+        q, pi = _flow(Q0, PI0, J, 1.7, steps, axisymmetric)
         # exact up to the reference's tolerance and round-off
         assert _q_error(q, q_ref) < 1e-10
         assert np.abs(pi - pi_ref).max() < 1e-10
@@ -86,3 +88,17 @@ def test_axisymmetric_flag_follows_the_tube():
     flat = circ.replace(rotary_inertia=jnp.array([2e-3, 1e-3, 0.6e-3]))
     assert not s.replace(tube=flat).axisymmetric
     assert not tube_system(flat, 1.0, 4, lumped_mass=True).axisymmetric
+
+
+def test_half_angle_coefficients_to_round_off_on_both_branches():
+    # series (every θ ≤ 1 rad) and libm (any θ > 1 rad in the array) against NumPy's libm
+    theta = np.concatenate([[0.0, 1e-12, 1e-6, 1e-4], np.linspace(1e-3, 1.0, 997)])
+    for th in (theta, np.concatenate([theta, [1.0 + 1e-12, 2.0, 3.1, 6.0]])):
+        c, s = (np.asarray(a) for a in half_angle_cos_sinc(jnp.asarray(th**2)))
+        c_ref = np.cos(0.5 * th)
+        s_ref = np.where(th > 0, np.sin(0.5 * th) / np.where(th > 0, th, 1.0), 0.5)
+        # a few ulp of numbers ≤ 1 (Horner's rule over 9 terms; libm's own rounding)
+        assert np.abs(c - c_ref).max() < 4e-16
+        assert np.abs(s - s_ref).max() < 4e-16
+        # the unit quaternion (cos(θ/2), sin(θ/2) n̂) stays on the sphere to round-off
+        assert np.abs(c**2 + (s * th) ** 2 - 1.0).max() < 4e-16

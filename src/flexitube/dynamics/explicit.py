@@ -20,7 +20,6 @@ import dataclasses
 from functools import partial
 
 import jax
-import numpy as np
 
 from flexitube._jax import jnp
 from flexitube.dynamics import discrete as dd
@@ -29,29 +28,49 @@ from flexitube.dynamics.layout import make_layout
 from flexitube.dynamics.state import State
 from flexitube.dynamics.system import TubeSystem
 from flexitube.errors import ParameterError
-from flexitube.model.rotations import quat_exp, quat_mul
+from flexitube.model.rotations import half_angle_cos_sinc
 
 
 def _masses(sys: TubeSystem):
     return sys.tube.mass_per_length * dd.node_lengths(sys), sys.tube.rotary_inertia * sys.ds
 
 
-def _about_axis(q, pi, ang, axis):
-    """Rotate the frames by ``ang`` (rad, per element) about body axis ``axis`` — exact flow
-    of a kinetic term that depends on π_axis only — and express π in the rotated frames,
-    π ← R_axis(ang)ᵀ π. Written with whole-array broadcasts and one small constant matrix
-    product (no per-component stacking: XLA then fuses it into a few loops)."""
-    c, s = jnp.cos(0.5 * ang), jnp.sin(0.5 * ang)
-    e_axis = np.eye(4)[axis + 1]
-    q = quat_mul(q, c[:, None] * np.eye(4)[0] + s[:, None] * e_axis)
-    cos, sin = c * c - s * s, 2.0 * c * s
+def _mul(q, r):
+    """Hamilton product q ⊗ r of (N, 4) arrays, one expression per component (same product
+    as :func:`~flexitube.model.rotations.quat_mul`). Why not the einsum: XLA:CPU fuses the
+    einsum's (N, 4, 4) outer product with its inputs and re-evaluates them for each of the
+    16 entries (benchmarks/README.md, round 3)."""
+    q0, q1, q2, q3 = (q[:, k] for k in range(4))
+    r0, r1, r2, r3 = (r[:, k] for k in range(4))
+    return jnp.stack([q0 * r0 - q1 * r1 - q2 * r2 - q3 * r3,
+                      q0 * r1 + q1 * r0 + q2 * r3 - q3 * r2,
+                      q0 * r2 - q1 * r3 + q2 * r0 + q3 * r1,
+                      q0 * r3 + q1 * r2 - q2 * r1 + q3 * r0], axis=-1)
+
+
+def _half_turn(ang):
+    """(cos(α/2), sin(α/2), cos α, sin α) of the angles α (rad, per element)."""
+    c, sinc = half_angle_cos_sinc(ang * ang)
+    s = sinc * ang
+    return c, s, c * c - s * s, 2.0 * c * s
+
+
+def _turn_plane(pi, cos, sin, axis):
+    """π ← R_axis(α)ᵀ π: the components (i, j) after ``axis`` turn by −α."""
     i, j = (axis + 1) % 3, (axis + 2) % 3
-    plane = np.zeros(3)
-    plane[[i, j]] = 1.0
-    turn = np.zeros((3, 3))  # (π @ turn)_i = π_j, (π @ turn)_j = −π_i
-    turn[j, i], turn[i, j] = 1.0, -1.0
-    pi = pi * (1.0 + (cos - 1.0)[:, None] * plane) + (pi @ turn) * sin[:, None]
-    return q, pi
+    out = [pi[:, 0], pi[:, 1], pi[:, 2]]
+    out[i], out[j] = cos * pi[:, i] + sin * pi[:, j], cos * pi[:, j] - sin * pi[:, i]
+    return jnp.stack(out, axis=-1)
+
+
+def _about_third_axis(q, pi, ang):
+    """Rotate the frames by ``ang`` (rad, per element) about body axis 3 — exact flow of a
+    kinetic term that depends on π₃ only — and express π in the rotated frames:
+    Λ ← Λ exp(α ê₃), π ← R₃(α)ᵀ π."""
+    c, s, cos, sin = _half_turn(ang)
+    zero = jnp.zeros_like(c)
+    q = _mul(q, jnp.stack([c, zero, zero, s], axis=-1))
+    return q, _turn_plane(pi, cos, sin, 2)
 
 
 def _free_rotation(q, pi, J, h, axisymmetric=False):
@@ -62,20 +81,28 @@ def _free_rotation(q, pi, J, h, axisymmetric=False):
     T_3(h/2) ∘ T_sym(h) ∘ T_3(h/2). T_sym's flow is exact in closed form — the two parts
     Poisson-commute (|π|² is a Casimir):
 
-        Λ(h) = Λ₀ exp(h π̂₀/J₂) exp(h (1/J₁ − 1/J₂) π₁ ê₁),  π(h) = exp(−h (1/J₁ − 1/J₂) π₁ ê₁) π₀
+        Λ(h) = Λ₀ exp(h π̂₀/J₂) exp(α ê₁),  π(h) = exp(−α ê₁) π₀,  α = h (1/J₁ − 1/J₂) π₁
 
-    (spatial angular momentum Λπ conserved). For an axisymmetric section (J₂ = J₃: every
-    circular tube) the T_3 rotations are by exactly zero and the drift is the exact
+    (spatial angular momentum Λπ conserved), applied as one quaternion
+    Λ₀ ⊗ [exp(hπ₀/(2J₂)) ⊗ (cos(α/2), sin(α/2) e₁)]. For an axisymmetric section (J₂ = J₃:
+    every circular tube) the T_3 rotations are by exactly zero and the drift is the exact
     free-rigid-body flow (``axisymmetric``, static: the T_3 rotations are skipped);
-    otherwise it is second order. Two exponentials per frame instead of
-    the five of the 1-2-3-2-1 axis splitting (benchmarks/README.md)."""
+    otherwise it is second order. The half-angle sines and cosines come from
+    :func:`~flexitube.model.rotations.half_angle_cos_sinc` (series for angles ≤ 1 rad)."""
     c3 = 1.0 / J[2] - 1.0 / J[1]
     if not axisymmetric:
-        q, pi = _about_axis(q, pi, 0.5 * h * c3 * pi[:, 2], 2)
-    q = quat_mul(q, quat_exp((h / J[1]) * pi))  # π ∥ the rotation vector: unchanged
-    q, pi = _about_axis(q, pi, h * (1.0 / J[0] - 1.0 / J[1]) * pi[:, 0], 0)
+        q, pi = _about_third_axis(q, pi, 0.5 * h * c3 * pi[:, 2])
+    phi = (h / J[1]) * pi  # π ∥ the rotation vector: unchanged by exp(hπ̂/J₂)
+    C, S = half_angle_cos_sinc(jnp.sum(phi * phi, axis=-1))
+    c1, s1, cos1, sin1 = _half_turn(h * (1.0 / J[0] - 1.0 / J[1]) * pi[:, 0])
+    p0, p1, p2 = phi[:, 0], phi[:, 1], phi[:, 2]
+    # (C, S φ) ⊗ (c₁, s₁ e₁), written out
+    r = jnp.stack([C * c1 - S * s1 * p0, C * s1 + S * c1 * p0, S * (c1 * p1 + s1 * p2),
+                   S * (c1 * p2 - s1 * p1)], axis=-1)
+    q = _mul(q, r)
+    pi = _turn_plane(pi, cos1, sin1, 0)
     if not axisymmetric:
-        q, pi = _about_axis(q, pi, 0.5 * h * c3 * pi[:, 2], 2)
+        q, pi = _about_third_axis(q, pi, 0.5 * h * c3 * pi[:, 2])
     return q, pi
 
 

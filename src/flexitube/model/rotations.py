@@ -6,6 +6,10 @@ components (columns are the body axes expressed in the spatial frame).
 
 from __future__ import annotations
 
+import math
+
+import jax
+
 from flexitube._jax import jnp
 
 
@@ -85,6 +89,47 @@ def quat_mul(p, q):
 def quat_conj(q):
     """Conjugate (= inverse for a unit quaternion)."""
     return q * jnp.array([1.0, -1.0, -1.0, -1.0])
+
+
+# Taylor series of cos(θ/2) and sin(θ/2)/θ in x = −θ²/4, terms k ≤ 8. For θ² ≤ 1 rad² the
+# first omitted term is (1/4)⁹/18! < 1e-21: the series is exact to round-off there.
+_HALF_ANGLE_SERIES_MAX = 1.0  # rad², largest θ² of the series branch
+_HALF_ANGLE_TERMS = 8
+
+
+def _half_angle_series(t2):
+    x = -0.25 * t2
+    k = _HALF_ANGLE_TERMS
+    c = jnp.full_like(t2, 1.0 / math.factorial(2 * k))
+    s = jnp.full_like(t2, 1.0 / math.factorial(2 * k + 1))
+    for k in range(_HALF_ANGLE_TERMS - 1, -1, -1):
+        c = c * x + 1.0 / math.factorial(2 * k)
+        s = s * x + 1.0 / math.factorial(2 * k + 1)
+    return c, 0.5 * s
+
+
+def _half_angle_libm(t2):
+    small = t2 < 1e-8
+    t = jnp.sqrt(jnp.where(small, 1.0, t2))
+    s = jnp.where(small, 0.5 - t2 / 48.0 + t2**2 / 3840.0, jnp.sin(0.5 * t) / t)
+    c = jnp.where(small, 1.0 - t2 / 8.0 + t2**2 / 384.0, jnp.cos(0.5 * t))
+    return c, s
+
+
+def half_angle_cos_sinc(theta2):
+    """(cos(θ/2), sin(θ/2)/θ) as functions of θ² (rad², any shape) — the coefficients of
+    the unit quaternion exp(θ n̂/2) (:func:`quat_exp`).
+
+    When every θ ≤ 1 rad (``max θ²`` decides: one branch for the whole array, ``lax.cond``)
+    both come from their Taylor series in θ² by Horner's rule, exact to round-off (|error| <
+    1e-21 plus ~1 ulp); otherwise from libm ``sin``/``cos``. Why: XLA:CPU evaluates float64
+    ``sin``/``cos`` at about 10–25 ns per element, several times the cost of the whole
+    series (benchmarks/README.md, round 3); the explicit integrator's drift turns every frame
+    by a small angle every step. Each branch is smooth in θ² (also at θ = 0) and the two
+    agree to round-off at the switch."""
+    theta2 = jnp.asarray(theta2)
+    return jax.lax.cond(jnp.max(theta2) <= _HALF_ANGLE_SERIES_MAX, _half_angle_series,
+                        _half_angle_libm, theta2)
 
 
 def quat_exp(phi):
