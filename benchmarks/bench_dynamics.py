@@ -52,11 +52,9 @@ def hose_with_flow(n):
                        inflow=Inflow.constant_speed(2.0))
 
 
-def time_steps(sys_, integ, steps, repeat=3, state=None):
-    """Median wall time and CPU time (process time, all threads) per step (s) of `steps`
-    jitted steps (after compilation), and the mean Newton iterations and Jacobian
-    evaluations per step (implicit integrator). The CPU time is less inflated than the wall
-    time when other jobs share the cores."""
+def compiled_steps(sys_, integ, steps, state=None):
+    """(run, state): ``run(state)`` is the jitted ``lax.scan`` of ``steps`` integrator steps,
+    already compiled; it returns (final state, (Newton iterations, Jacobians) per step)."""
     import jax
 
     from flexitube.dynamics import initial_state
@@ -73,16 +71,32 @@ def time_steps(sys_, integ, steps, repeat=3, state=None):
 
         return jax.lax.scan(body, s, None, length=steps)
 
+    jax.block_until_ready(run(st))
+    return run, st
+
+
+def timed_call(run, st, steps):
+    """(wall s/step, CPU s/step, output) of one call of a compiled ``run``."""
+    import jax
+
+    gc.collect()  # every timed run starts from the same collector state (both codes)
+    t0, c0 = time.perf_counter(), time.process_time()
     out = run(st)
     jax.block_until_ready(out)
+    return (time.perf_counter() - t0) / steps, (time.process_time() - c0) / steps, out
+
+
+def time_steps(sys_, integ, steps, repeat=3, state=None):
+    """Median wall time and CPU time (process time, all threads) per step (s) of `steps`
+    jitted steps (after compilation), and the mean Newton iterations and Jacobian
+    evaluations per step (implicit integrator). The CPU time is less inflated than the wall
+    time when other jobs share the cores."""
+    run, st = compiled_steps(sys_, integ, steps, state)
     ts, cs = [], []
     for _ in range(repeat):
-        gc.collect()  # every timed run starts from the same collector state (both codes)
-        t0, c0 = time.perf_counter(), time.process_time()
-        out = run(st)
-        jax.block_until_ready(out)
-        ts.append((time.perf_counter() - t0) / steps)
-        cs.append((time.process_time() - c0) / steps)
+        w, c, out = timed_call(run, st, steps)
+        ts.append(w)
+        cs.append(c)
     its, jacs = (np.asarray(a) for a in out[1])
     return {"wall": float(np.median(ts)), "wall_min": float(np.min(ts)),
             "cpu": float(np.median(cs)),
@@ -113,21 +127,36 @@ def elastica(py, n, dt, t1, E=1e7, rho=1200.0, samples=50, repeat=3):
                                      text=True).stdout.strip().splitlines()[-1])
 
 
-def explicit_vs_pyelastica(py, ns, dt, steps=2000):
+def explicit_vs_pyelastica(py, ns, dt, steps=2000, rounds=7):
+    """Explicit step vs PyElastica, timed round robin: each of ``rounds`` rounds times one
+    flexitube run of ``steps`` steps and then one PyElastica run (a subprocess, after its
+    own warm-up pass), so that both sides of a round see the same load on a shared machine.
+    The verdict is the median over rounds of the per-round ratio PyElastica / flexitube."""
     from flexitube.dynamics import ExplicitVerlet, initial_state
 
     for n in ns:
         s = rod_system(n)
         dt_stable = ExplicitVerlet.stable_time_step(s, initial_state(s))
-        ours = time_steps(s, ExplicitVerlet(dt), steps, repeat=5)
-        pe = elastica(py, n, dt, steps * dt, repeat=5)
-        print(json.dumps({"n": n, "dt": dt, "flexitube_s_per_step": ours["wall"],
-                          "flexitube_min_s_per_step": ours["wall_min"],
-                          "flexitube_cpu_s_per_step": ours["cpu"],
-                          "pyelastica_s_per_step": pe["seconds_per_step"],
-                          "pyelastica_min_s_per_step": min(pe["seconds_per_step_all"]),
-                          "pyelastica_cpu_s_per_step": pe.get("cpu_seconds_per_step"),
-                          "ratio_pyelastica_over_flexitube": pe["seconds_per_step"] / ours["wall"],
+        run, st = compiled_steps(s, ExplicitVerlet(dt), steps)
+        ours, ours_cpu, pe, pe_cpu = [], [], [], []
+        for _ in range(rounds):
+            w, c, _ = timed_call(run, st, steps)
+            ours.append(w)
+            ours_cpu.append(c)
+            p = elastica(py, n, dt, steps * dt, repeat=1)
+            pe.append(p["seconds_per_step"])
+            pe_cpu.append(p.get("cpu_seconds_per_step", np.nan))
+        ours, pe = np.asarray(ours), np.asarray(pe)
+        print(json.dumps({"n": n, "dt": dt, "rounds": rounds,
+                          "flexitube_s_per_step": float(np.median(ours)),
+                          "flexitube_min_s_per_step": float(ours.min()),
+                          "flexitube_cpu_s_per_step": float(np.median(ours_cpu)),
+                          "pyelastica_s_per_step": float(np.median(pe)),
+                          "pyelastica_min_s_per_step": float(pe.min()),
+                          "pyelastica_cpu_s_per_step": float(np.median(pe_cpu)),
+                          "ratio_per_round": [round(float(x), 3) for x in pe / ours],
+                          "ratio_median_per_round": float(np.median(pe / ours)),
+                          "ratio_of_minima": float(pe.min() / ours.min()),
                           "flexitube_stable_dt": dt_stable}), flush=True)
 
 

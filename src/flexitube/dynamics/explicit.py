@@ -158,7 +158,11 @@ class ExplicitVerlet:
         free_r = jnp.asarray(~lay.fixed[: sys.n_nodes, 0:3])
         p = Tangent(jnp.where(free_r, p.r + h * f.r, 0.0), p.w + h * f.w, p.chi)
         cfg1, p1 = self._drift(sys, cfg, p, 0.5 * h)
-        inc = Tangent(cfg1.r - state.config.r, jnp.zeros_like(p.w), jnp.zeros_like(p.chi))
+        # State.increment is the implicit integrator's Newton predictor: zero here (an
+        # implicit run continuing from this state starts from a zero guess). Computing the
+        # position increment kept the old positions alive across the step: ≈ 5 % of the step
+        # at N = 400 (benchmarks/README.md, round 3).
+        inc = jax.tree.map(jnp.zeros_like, state.increment)
         return State(state.t + h, cfg1, p1, state.mu, inc), info
 
     @staticmethod
