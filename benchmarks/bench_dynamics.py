@@ -53,15 +53,27 @@ def hose_with_flow(n):
 
 
 def compiled_steps(sys_, integ, steps, state=None):
-    """(run, state): ``run(state)`` is the jitted ``lax.scan`` of ``steps`` integrator steps,
-    already compiled; it returns (final state, (Newton iterations, Jacobians) per step)."""
+    """(run, state): ``run(state)`` is the jitted loop of ``steps`` integrator steps, already
+    compiled: the integrator's ``advance`` where it has one (as in ``simulate``), else a
+    ``lax.scan`` of ``step``; it returns (final state, (Newton iterations, Jacobians) per
+    step)."""
     import jax
 
+    from flexitube._jax import jnp
     from flexitube.dynamics import initial_state
 
     st = initial_state(sys_) if state is None else state
     if hasattr(integ, "prepare"):
         st = integ.prepare(sys_, st)
+
+    if hasattr(integ, "advance") and not sys_.has_fluid:
+        # the explicit integrator's own loop, the one simulate() runs (merged half drifts)
+        @jax.jit
+        def run(s):
+            return integ.advance(sys_, s, steps)[0], (jnp.ones(1, int), jnp.zeros(1, int))
+
+        jax.block_until_ready(run(st))
+        return run, st
 
     @jax.jit
     def run(s):

@@ -138,14 +138,12 @@ class ExplicitVerlet:
         q, pi = _free_rotation(cfg.q, p.w, J, h, sys.axisymmetric)
         return Config(r, q, cfg.chi, cfg.vref), Tangent(p.r, pi, p.chi)
 
-    def step(self, sys: TubeSystem, state: State):
-        """One step t → t + dt (drift h/2, kick h, drift h/2). Returns (state, info)."""
+    def _kick(self, sys, cfg, p, tm):
+        """p ← p + Δt (−∇U + non-conservative loads at the half step tm); returns (p, work
+        by kind (J), forces' power × Δt)."""
         h = self.dt
-        cfg, p = self._drift(sys, state.config, state.momentum, 0.5 * h)
-        tm = state.t + 0.5 * h
         f = dd.grad_config(lambda c: -dd.potential_energy(sys, c), cfg)
-        info = {"mu": state.mu, "iterations": jnp.ones((), int), "converged": jnp.array(True),
-                "error": jnp.zeros(()), "inlet_reaction": jnp.zeros(())}
+        work = {}
         if sys.nonconservative:
             m, J = _masses(sys)
             vel = Tangent(p.r / m[:, None], p.w / J, p.chi)
@@ -153,17 +151,77 @@ class ExplicitVerlet:
             parts = dd.nonconservative_parts(sys, cfg, vel, tm, rates)
             for fp in parts.values():
                 f = f + fp
-            info["work"] = {k: h * dd.power(fp, vel) for k, fp in parts.items()}
+            work = {k: h * dd.power(fp, vel) for k, fp in parts.items()}
         lay = make_layout(sys)
         free_r = jnp.asarray(~lay.fixed[: sys.n_nodes, 0:3])
-        p = Tangent(jnp.where(free_r, p.r + h * f.r, 0.0), p.w + h * f.w, p.chi)
-        cfg1, p1 = self._drift(sys, cfg, p, 0.5 * h)
+        return Tangent(jnp.where(free_r, p.r + h * f.r, 0.0), p.w + h * f.w, p.chi), work
+
+    @staticmethod
+    def _info(state, work):
+        info = {"mu": state.mu, "iterations": jnp.ones((), int), "converged": jnp.array(True),
+                "error": jnp.zeros(()), "inlet_reaction": jnp.zeros(())}
+        if work:
+            info["work"] = work
+        return info
+
+    @staticmethod
+    def _no_increment(state):
         # State.increment is the implicit integrator's Newton predictor: zero here (an
         # implicit run continuing from this state starts from a zero guess). Computing the
         # position increment kept the old positions alive across the step: ≈ 5 % of the step
         # at N = 400 (benchmarks/README.md, round 3).
-        inc = jax.tree.map(jnp.zeros_like, state.increment)
-        return State(state.t + h, cfg1, p1, state.mu, inc), info
+        return jax.tree.map(jnp.zeros_like, state.increment)
+
+    def step(self, sys: TubeSystem, state: State):
+        """One step t → t + dt (drift h/2, kick h, drift h/2). Returns (state, info)."""
+        h = self.dt
+        cfg, p = self._drift(sys, state.config, state.momentum, 0.5 * h)
+        p, work = self._kick(sys, cfg, p, state.t + 0.5 * h)
+        cfg1, p1 = self._drift(sys, cfg, p, 0.5 * h)
+        return (State(state.t + h, cfg1, p1, state.mu, self._no_increment(state)),
+                self._info(state, work))
+
+    def advance(self, sys: TubeSystem, state: State, n):
+        """``n`` steps (int ≥ 0, may be traced) in one compiled loop — the loop of
+        :func:`~flexitube.dynamics.simulate.simulate`. Returns (state, work by kind summed
+        over the steps (J), as in ``step``'s ``info["work"]``).
+
+        For an axisymmetric section the half drifts that end one step and begin the next are
+        merged into one drift of Δt: each is an exact flow (translation, and the free rigid
+        body of :func:`_free_rotation`), so drift(Δt/2) ∘ drift(Δt/2) = drift(Δt) and the
+        trajectory is that of ``n`` calls of :meth:`step` to round-off, with one drift per
+        step fewer (≈ 10 % of the step at N = 400, benchmarks/README.md round 3). Otherwise
+        (the T₃ correction makes the drift an approximation, not a flow) it loops
+        :meth:`step`."""
+        h = self.dt
+        work0 = jax.tree.map(lambda a: jnp.zeros(a.shape, a.dtype),
+                             jax.eval_shape(lambda: self.step(sys, state)[1].get("work", {})))
+
+        def add(w, dw):
+            return {k: w[k] + dw[k] for k in w}
+
+        if not sys.axisymmetric:
+            def body(_, c):
+                st, w = c
+                st2, info = self.step(sys, st)
+                return st2, add(w, info.get("work", {}))
+
+            return jax.lax.fori_loop(0, n, body, (state, work0))
+
+        def merged(_):
+            cfg, p = self._drift(sys, state.config, state.momentum, 0.5 * h)
+
+            def body(i, c):
+                cfg, p, t, w = c
+                p, dw = self._kick(sys, cfg, p, t + 0.5 * h)
+                # Δt between kicks; Δt/2 after the last one (the state at t + nΔt)
+                cfg, p = self._drift(sys, cfg, p, jnp.where(i == n - 1, 0.5 * h, h))
+                return cfg, p, t + h, add(w, dw)
+
+            cfg, p, t, w = jax.lax.fori_loop(0, n, body, (cfg, p, state.t, work0))
+            return State(t, cfg, p, state.mu, self._no_increment(state)), w
+
+        return jax.lax.cond(n > 0, merged, lambda _: (state, work0), None)
 
     @staticmethod
     def stable_time_step(sys: TubeSystem, state: State, iterations: int = 60) -> float:

@@ -67,14 +67,19 @@ def _merge_event(ev, new):
     return tuple(jnp.where(take, b, a) for a, b in zip(ev, new, strict=True))
 
 
+def _add_work(work, parts):
+    """The run's work sums (WORK_KINDS) plus an integrator's work by kind (J)."""
+    w = dict(work)
+    for k, v in parts.items():
+        key = "inflow" if k == "inlet" else k
+        w[key] = w[key] + v
+    return w
+
+
 def _one_step(sys, integ, carry, watch=False):
     state, work = carry
     new, info = integ.step(sys, state)
-    w = dict(work)
-    if "work" in info:
-        for k, v in info["work"].items():
-            key = "inflow" if k == "inlet" else k
-            w[key] = w[key] + v
+    w = _add_work(work, info.get("work", {}))
     half = jnp.zeros(())
     if sys.has_fluid and sys.open_flow:
         # work of the inlet reaction R_k (generalised force on the prescribed label at t_k,
@@ -105,7 +110,17 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, last_steps, t_start, n_fr
     mfac = None if sys.has_fluid else mass_factor(sys, carry[0].config, carry[0].t)
 
     def frame_body(c, k):
+        def advance(c):
+            # an integrator with its own multi-step loop (ExplicitVerlet: merged drifts); no
+            # fluid, so no μ, no inlet half-work and no well-posedness events
+            trips = jnp.where(k == n_valid - 1, last_steps, save_every)
+            st2, dw = integ.advance(sys, c[0], trips)
+            return ((st2, _add_work(c[1], dw)), c[0].mu, jnp.zeros(()),
+                    (trips > 0).astype(int), jnp.zeros((), int), _no_event())
+
         def active(c):
+            if hasattr(integ, "advance") and not sys.has_fluid and not watch:
+                return advance(c)
             # one copy of the step in the compiled graph (compile time, −25–35 %): the
             # frame's μ_k and inlet half-work come from the loop's first iteration
             def inner(i, acc):
