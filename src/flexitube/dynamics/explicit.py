@@ -7,7 +7,8 @@ axisymmetric section (J₂ = J₃, every circular tube), and otherwise with one 
 correction about the third axis (second order; :func:`_free_rotation`); the kick adds Δt times
 the forces −∇U and the non-conservative loads at the half step. Masses are lumped
 (m_t Δs per node, Δs/2 at the ends). Declared order 2. The stable step is 2/ω_max
-(:meth:`ExplicitVerlet.stable_time_step`).
+(:meth:`ExplicitVerlet.stable_time_step`). ``simulate`` runs :meth:`ExplicitVerlet.advance`,
+which merges the half drifts of consecutive steps (docs/theory/discretisation.md §6).
 
 Flow is not supported: with fluid the kinetic energy depends on the configuration and on the
 rod velocities non-locally, so no explicit symplectic splitting exists (use

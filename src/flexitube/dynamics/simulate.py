@@ -3,7 +3,10 @@
 Each chunk is one compiled call running ``chunk_frames`` saved frames of ``save_every`` steps
 in a nested ``lax.scan`` (no Python work per step). After each chunk the frames (NumPy, the
 names of docs/dev/results-contract.md) are handed to ``callback`` or yielded by
-:func:`iter_simulate`, so a run that dies keeps what was already written.
+:func:`iter_simulate`, so a run that dies keeps what was already written. An integrator with
+an ``advance(system, state, n)`` method (:class:`~flexitube.dynamics.explicit.ExplicitVerlet`:
+half drifts merged across steps) runs a frame's steps in its own loop; the others are stepped
+one ``step`` at a time.
 
 Well-posedness watch (issue 3, docs/theory/discretisation.md §8.1): when the flow area depends
 on the curvature, every step also evaluates the effective bending stiffness
