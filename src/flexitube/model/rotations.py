@@ -118,7 +118,8 @@ def _half_angle_libm(t2):
 
 def half_angle_cos_sinc(theta2):
     """(cos(θ/2), sin(θ/2)/θ) as functions of θ² (rad², any shape) — the coefficients of
-    the unit quaternion exp(θ n̂/2) (:func:`quat_exp`).
+    the unit quaternion (cos(θ/2), (sin(θ/2)/θ) φ) of a rotation vector φ with |φ| = θ
+    (:func:`quat_exp`).
 
     When every θ ≤ 1 rad (``max θ²`` decides: one branch for the whole array, ``lax.cond``)
     both come from their Taylor series in θ² by Horner's rule, exact to round-off (|error| <
