@@ -149,17 +149,24 @@ def explicit_vs_pyelastica(py, ns, dt, steps=2000, rounds=7):
     for n in ns:
         s = rod_system(n)
         dt_stable = ExplicitVerlet.stable_time_step(s, initial_state(s))
-        run, st = compiled_steps(s, ExplicitVerlet(dt), steps)
+        # the same step for both codes, inside both stability limits: `dt`, halved until
+        # it is below 0.8 of flexitube's estimate (an unstable run would time overflow)
+        dt_n = dt
+        while dt_n > 0.8 * dt_stable:
+            dt_n /= 2
+        run, st = compiled_steps(s, ExplicitVerlet(dt_n), steps)
         ours, ours_cpu, pe, pe_cpu = [], [], [], []
         for _ in range(rounds):
-            w, c, _ = timed_call(run, st, steps)
+            w, c, out = timed_call(run, st, steps)
             ours.append(w)
             ours_cpu.append(c)
-            p = elastica(py, n, dt, steps * dt, repeat=1)
+            p = elastica(py, n, dt_n, steps * dt_n, repeat=1)
             pe.append(p["seconds_per_step"])
             pe_cpu.append(p.get("cpu_seconds_per_step", np.nan))
+        finite = {"flexitube": bool(np.isfinite(np.asarray(out[0].config.r)).all()),
+                  "pyelastica": bool(np.isfinite(np.asarray(p["tip"])).all())}
         ours, pe = np.asarray(ours), np.asarray(pe)
-        print(json.dumps({"n": n, "dt": dt, "rounds": rounds,
+        print(json.dumps({"n": n, "dt": dt_n, "rounds": rounds, "finite": finite,
                           "flexitube_s_per_step": float(np.median(ours)),
                           "flexitube_min_s_per_step": float(ours.min()),
                           "flexitube_cpu_s_per_step": float(np.median(ours_cpu)),
