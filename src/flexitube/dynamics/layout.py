@@ -30,6 +30,9 @@ class Layout:
     b: int  # cells per super-block
     fixed: np.ndarray  # (n_cells, cell) bool
     scale: object  # (cell,) variable scales for the convergence test (inf: ignored)
+    # pressure floor (Pa) of the multipliers' relative convergence test (None: no fluid);
+    # see flexitube.dynamics.newton.MU_RTOL
+    mu_floor: object = None  # scalar (traced under jit) or None
 
     @property
     def n_blocks(self):
@@ -74,7 +77,15 @@ def make_layout(sys: TubeSystem, *, fix_inlet_label: bool = True, gauge: bool = 
     one = jnp.ones(())
     scale = jnp.stack([ds * one, ds * one, ds * one, one, one, one, A0 * ds * one,
                        jnp.inf * one][:cs])
-    return Layout(ncp, cs, b, fixed, scale)
+    # μ (Pa) has no fixed scale (the pressure level is the solution's): it is tested
+    # relative to max|μ| + EI_min/(A0 L²), the pressure whose thrust A0 p is the tube's
+    # Euler-buckling load scale (never 0, so a fluid at rest still has a floor). Not for
+    # cyclic tubes: at the straight periodic state the mean pressure is undetermined (the
+    # constraint is degenerate, docs/theory/discretisation.md §8) and would never converge.
+    mu_floor = None
+    if sys.has_fluid and not sys.cyclic:
+        mu_floor = jnp.min(sys.tube.bending_stiffness) / (A0 * sys.length**2)
+    return Layout(ncp, cs, b, fixed, scale, mu_floor)
 
 
 def to_cells(lay: Layout, sys: TubeSystem, r, w, chi=None, mu=None):

@@ -51,8 +51,24 @@ def _solve(lay, fac, srow, R):
     return unblocks(lay, banded.solve(fac, blocks(lay, R) * srow))
 
 
-def _err_of(lay, dX):
+# Relative convergence test of the pressure multipliers: max|δμ| ≤ MU_RTOL (max|μ| + floor).
+# The scaled-update test on positions, rotations and labels alone let the chord iteration
+# stop with μ still off by O(1e-3) relative when the primal unknowns converge first (an
+# accelerating plug flow in a nearly rigid pipe: its labels are fixed by the linear
+# constraints alone), and μ enters the pressure, the inlet reaction and the energy budget.
+MU_RTOL = 1e-9
+
+
+def _err_of(lay, dX, X, tol):
+    """Scaled size of the update ``dX`` at iterate ``X``: max |δX_j| / scale_j, and with
+    fluid max|δμ| / (MU_RTOL (max|μ| + floor)) × tol, so that ``≤ tol`` means both tests."""
     e = jnp.max(jnp.abs(dX) * jnp.asarray(1.0 / lay.scale))
+    if lay.mu_floor is not None:
+        free = jnp.asarray(~lay.fixed[:, 7])
+        mu = jnp.where(free, X[:, 7], 0.0)
+        dmu = jnp.where(free, dX[:, 7], 0.0)
+        ref = MU_RTOL * (jnp.max(jnp.abs(mu)) + lay.mu_floor)
+        e = jnp.maximum(e, jnp.max(jnp.abs(dmu)) / ref * tol)
     return jnp.where(jnp.isfinite(e), e, jnp.inf)
 
 
@@ -61,7 +77,8 @@ def newton(F, X0, lay: Layout, cyclic: bool, *, tol: float, max_iter: int, refre
 
     Returns (X, iterations, last scaled update, converged, aux(X)). The accepted X is the last
     iterate at which F was evaluated, so ``aux`` is consistent with it; it is accepted when the
-    Newton update it implies is below ``tol`` (max_j |δX_j| / scale_j over finite scales).
+    Newton update it implies is below ``tol`` (max_j |δX_j| / scale_j over finite scales, and
+    the multipliers to :data:`MU_RTOL` relative, see :func:`_err_of`).
     ``refresh`` = 0: simplified Newton with the Jacobian at X0; ``refresh`` = 1: full Newton.
     Each loop body holds one copy of F (and of the Jacobian when refreshing) to keep XLA
     compile times short.
@@ -82,7 +99,7 @@ def newton(F, X0, lay: Layout, cyclic: bool, *, tol: float, max_iter: int, refre
             R, aux = F(X)
             fac, s = fac0, s0
         dX = _solve(lay, fac, s, R)
-        return X - dX, it + 1, _err_of(lay, dX), aux, X
+        return X - dX, it + 1, _err_of(lay, dX, X, tol), aux, X
 
     _, it, err, aux, X = lax.while_loop(cond, body, (X0, 0, jnp.inf, aux0, X0))
     return X, it, err, err <= tol, aux
@@ -155,7 +172,7 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
         X, it, e_prev, _, _, fac, srow, nj = c
         R, aux = F(X)
         dX = _solve(lay, fac, srow, R)
-        e = _err_of(lay, dX)
+        e = _err_of(lay, dX, X, tol)
         theta = e / jnp.maximum(e_prev, 1e-300)
         # chord iterations still needed at this rate (θ < 1; inf when not contracting)
         remaining = jnp.log(tol / jnp.maximum(e, 1e-300)) / jnp.log(
@@ -166,7 +183,7 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
         def refresh(_):
             fac2, s2 = _factor(F, X, lay, cyclic)
             dX2 = _solve(lay, fac2, s2, R)
-            return fac2, s2, dX2, _err_of(lay, dX2), nj + 1
+            return fac2, s2, dX2, _err_of(lay, dX2, X, tol), nj + 1
 
         def keep(_):
             return fac, srow, dX, e, nj
