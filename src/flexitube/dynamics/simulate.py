@@ -149,6 +149,9 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, last_steps, t_start, n_fr
             # the inlet reaction at t_k is an impulse over [t_k − Δt/2, t_k + Δt/2]: its
             # first half belongs to the energy budget up to t_k
             half = jnp.where(st.t > t_start + 0.5 * integ.dt, half, 0.0)  # nothing before t0
+            # work done on the system at each open end (J); their sum closes the budget
+            f["energy_inlet_work"] = w["inflow"] + half
+            f["energy_outlet_work"] = w["outlet"]
             f["energy_inflow_work"] = w["inflow"] + half + w["outlet"]
             f["energy_dissipated"] = -w["dissipation"]
             f["energy_load_work"] = w["loads"]

@@ -113,6 +113,13 @@ VARIABLES: dict[str, Variable] = {
         _v("energy_inflow_work", [], "J", "net inflow work",
            "Cumulative ∫ (power in at the inlet − power out at the outlet) dt; for an open "
            "system energy_total − energy_inflow_work is conserved up to damping."),
+        _v("energy_inlet_work", [], "J", "inlet work",
+           "Cumulative ∫ (power in at the inlet) dt: work of the inlet reaction, the "
+           "prescribed volume flux times the head (½ρ|v|² + p) there."),
+        _v("energy_outlet_work", [], "J", "outlet work",
+           "Cumulative work done on the system at the discharging outlet, "
+           "−∫ Φ_N (½ρ|v|² + p_ext) dt (≤ 0 while fluid leaves); energy_inflow_work is "
+           "energy_inlet_work + energy_outlet_work."),
         _v("energy_dissipated", [], "J", "dissipated energy",
            "Cumulative energy dissipated by Kelvin–Voigt damping and external drag."),
         _v("energy_load_work", [], "J", "point-load work",
