@@ -106,7 +106,9 @@ def test_time_simulation_around_flutter_threshold():
         # from the discrete momenta, second-order accurate)
         scale = np.abs(np.diff(sol["energy_inflow_work"])).max() + np.abs(E).max()
         assert np.abs(E - W).max() < 1e-2 * scale, (np.abs(E - W).max(), scale)
-    assert res[0.95][2] < 0 < res[1.05][2]
+    # decays just below, grows just above: measured on the tip, and as the linearisation says
+    assert res[0.95][0] < 0 < res[1.05][0], res
+    assert res[0.95][2] < 0 < res[1.05][2], res
 
 
 # Agreement of the discrete linearisation with the continuous geometric model (shear, rotary

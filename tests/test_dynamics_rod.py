@@ -184,6 +184,30 @@ def test_time_convergence_order_two():
     assert abs(slope - ImplicitMidpoint.order) < 0.2, (slope, errs)
 
 
+def test_space_convergence_order_two_in_time():
+    # the cantilever of the time-order test released under gravity, tip position at
+    # t = 0.25 s for N = 8, 16 against N = 32, all with the same Δt: the time error is
+    # then (to leading order) the same for every N and cancels in the differences, which
+    # measure the O(Δs²) error of the elements (consistent mass, bending stencil)
+    tube = Tube.create(bending_stiffness=1.0, shear_stiffness=1e2, mass_per_length=1.0,
+                       rotary_inertia=1e-2)
+
+    def tip(N):
+        s = tube_system(tube, 1.0, N, left="clamped", right="free",
+                        gravity=[0.0, 0.0, -9.81])
+        sol = simulate(s, ImplicitMidpoint(0.25 / 128), initial_state(s), t1=0.25,
+                       save_every=128)
+        return sol["position"][-1, -1]
+
+    ref = tip(32)
+    errs = [np.linalg.norm(tip(n) - ref) for n in (8, 16)]
+    # against the N = 32 reference, |tip_N − tip_32| ≈ C (Δs_N² − Δs_32²) = C Δs_N² (1 − (N/32)²)
+    # for a second-order method: divide that factor out before measuring the order
+    corr = [e / (1 - (n / 32) ** 2) for e, n in zip(errs, (8, 16), strict=True)]
+    order = np.log2(corr[0] / corr[1])
+    assert abs(order - 2) < 0.2, (order, errs)
+
+
 def test_explicit_verlet_order_stability_and_conservation():
     from flexitube.dynamics import ExplicitVerlet
 
@@ -194,6 +218,26 @@ def test_explicit_verlet_order_stability_and_conservation():
     st = initial_state(s)
     dts = ExplicitVerlet.stable_time_step(s, st)
     assert 1e-4 < dts < 1e-1
+    # the reported step is 2/ω_max of the linearisation (dense eigenvalues of M⁻¹K at the
+    # straight state, gravity off so that it is an equilibrium): power iteration converged
+    s0 = tube_system(tube, 1.0, 8, left="clamped", right="free", lumped_mass=True)
+    lin = linearise(s0, initial_state(s0))
+    w_max = np.sqrt(np.max(np.linalg.eigvals(np.linalg.solve(lin.M, lin.K)).real))
+    assert abs(ExplicitVerlet.stable_time_step(s0, initial_state(s0)) * w_max / 2 - 1) < 1e-3
+    # and it is the limit: with every mode seeded (1e-6 random velocities; the planar release
+    # alone never excites torsion), 10 % above it the fastest mode grows (|z| ≈ 2.4 per
+    # step for ωΔt = 2.2) until the nonlinearity caps it with the energy 1e6 times the
+    # gravity energy (measured 2e6; the rotations keep it finite); 10 % below it the energy
+    # error stays at 3e-4 of it
+    rng = np.random.default_rng(1)
+    seeded = initial_state(s, velocity=1e-6 * rng.standard_normal((9, 3)),
+                           angular_velocity=1e-6 * rng.standard_normal((8, 3)))
+    for f, bounded in ((0.9, True), (1.1, False)):
+        run_f = simulate(s, ExplicitVerlet(f * dts), seeded, t1=600 * f * dts,
+                         save_every=100, throw=False)
+        E = run_f["energy_total"]
+        ratio = np.abs(E - E[0]).max() / np.abs(run_f["energy_gravity"]).max()
+        assert (ratio < 1e-2) if bounded else (ratio > 1e3), (f, ratio)
 
     def run(dt, t1=0.5):
         sol = simulate(s, ExplicitVerlet(dt), st, t1=t1, save_every=int(round(t1 / dt)))
