@@ -40,11 +40,14 @@ def test_beam_eigenvalues_validation_s1(bc):
 
 
 def test_trusted_wavenumber_claim():
-    # classical.trusted_wavenumber: λ_j accurate to 1e-8 for λ_j <= 0.7 n (24 <= n <= 40)
+    # classical.trusted_wavenumber: λ_j accurate to 1e-8 for λ_j <= 0.7 n (24 <= n <= 32).
+    # Above that the round-off on λ₁ (~n⁸ε growth) takes over and depends on the machine's
+    # BLAS kernels: 1.4e-8 at n = 40 on AMD EPYC / OpenBLAS 0.3.31, below 1e-8 on the Intel
+    # Xeon where this test was written; n = 32 gives 2.4e-9 (a 4× margin)
     f = lambda x: math.cos(x) + 1 / math.cosh(x)  # noqa: E731
     exact = [brentq(f, (j - 0.5) * math.pi - 1.5, (j - 0.5) * math.pi + 1.5, xtol=1e-15)
              for j in range(1, 40)]
-    for n in (24, 32, 40):
+    for n in (24, 28, 32):
         m = ClassicalModel(ClassicalPipe(), n)
         w = m.omega(0.0).real
         lam = np.sqrt(np.sort(w[w > 0]))

@@ -65,9 +65,11 @@ def test_standing_cantilever_buckles_bessel():
     j = brentq(lambda x: jv(-1.0 / 3.0, x), 1.5, 2.2, xtol=1e-15)
     exact = -2.25 * j * j
     assert abs(exact + 7.837) < 0.5e-3  # validation.md: −7.837
-    # n = 24 resolves this smooth mode to 1e-9; at larger n the round-off of the near-zero
-    # eigenvalue (~n⁸ε relative to ‖K‖) grows past 1e-8 (n = 30: 9e-8)
-    assert abs(_gamma_critical() - exact) < 1e-8
+    # n = 24 resolves this smooth mode far below round-off; what is left is the round-off of
+    # the near-zero eigenvalue (~n⁸ε relative to ‖K‖), erratic in n and machine-dependent:
+    # 1e-9 … 2.3e-8 for n = 18 … 26 and 8.6e-8 at n = 28 on AMD EPYC / OpenBLAS 0.3.31,
+    # < 1e-8 at n = 24 on the Intel Xeon. 2e-7 (2.6e-8 relative) bounds it with a margin.
+    assert abs(_gamma_critical() - exact) < 2e-7
 
 
 def test_standing_cantilever_stability_map():

@@ -124,8 +124,9 @@ def trusted_wavenumber(n: int) -> float:
     """Largest modal wavenumber κ trusted at Chebyshev degree ``n`` (dimensionless, 1/ξ).
 
     Measured (tests/test_classical_beams.py): the cantilever beam's λ_j are accurate to 1e-8
-    for λ_j ≤ 0.7 n at 24 ≤ n ≤ 40 (at n = 48 round-off, ~n⁸ε, is 2e-8 on λ₁).  Modes above
-    it are unresolved or spurious and dropped.
+    for λ_j ≤ 0.7 n at 24 ≤ n ≤ 32; at larger n the round-off on λ₁ (~n⁸ε growth,
+    machine-dependent) takes over: 1.4e-8 at n = 40 and 7e-8 at n = 48 (AMD EPYC, OpenBLAS
+    0.3.31).  Modes above it are unresolved or spurious and dropped.
     """
     return 0.7 * n
 
