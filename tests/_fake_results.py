@@ -77,6 +77,10 @@ def state(t: float, n_elements: int = 8, *, f: float = 2.5, a0=1e-3, af=0.1, sig
         "energy_gravity": np.float64(0.0),
         "energy_total": np.float64(ke + ee),
         "energy_inflow_work": np.float64(ke + ee),
+        # the split by end: a steady discharge, ½ρA0U³ per second in at the inlet and out
+        # at the outlet, on top of the net work (fake data, only consistent in the sum)
+        "energy_inlet_work": np.float64(ke + ee + 0.5 * 1000.0 * A0 * U**3 * t),
+        "energy_outlet_work": np.float64(-0.5 * 1000.0 * A0 * U**3 * t),
         "momentum_linear": np.array([0.0, m * np.sum(vel[:, 1]) * ds, 0.0]),
         "momentum_angular": np.zeros(3),
         "fluid_volume": np.float64(A0 * L),
