@@ -5,3 +5,20 @@ import jax
 import flexitube  # noqa: F401  (enables x64)
 
 jax.config.update("jax_numpy_rank_promotion", "allow")
+
+import gc  # noqa: E402
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _release_compiled_code():
+    """Drop JAX's compiled executables after each test module.
+
+    Every XLA:CPU executable keeps its own memory mappings; a long-lived xdist worker that
+    compiles a few hundred of them reached the kernel's vm.max_map_count (65 530) and the
+    next compile segfaulted inside LLVM (twice in two full runs on 2026-12-16, both late in
+    the run). Executables are rarely shared across modules, so clearing costs little."""
+    yield
+    jax.clear_caches()
+    gc.collect()
