@@ -124,7 +124,7 @@ def test_closed_ends_keep_the_fluid_and_conserve_energy():
     # is conservative: fluid volume exact, energy error O(Δt²) (halving Δt divides it by ≈ 4).
     # Over longer runs this error grows slowly (≈ linearly for 8 s, then levels off) while
     # the same cantilever without fluid stays at 1e-5: documented in
-    # docs/theory/discretisation.md §5, not asserted away here.
+    # docs/theory/discretisation.md §8, not asserted away here.
     tube = Tube.create(bending_stiffness=1.0, shear_stiffness=1e3, mass_per_length=1.0,
                        rotary_inertia=1e-3, fluid_density=RHO,
                        area_law=StrainArea(A0, a_stretch=-0.5, a_curvature=-1e-3))
