@@ -1,14 +1,13 @@
 """Test configuration: float64 everywhere, strict dtype promotion in JAX."""
 
+import gc
+
 import jax
+import pytest
 
 import flexitube  # noqa: F401  (enables x64)
 
 jax.config.update("jax_numpy_rank_promotion", "allow")
-
-import gc  # noqa: E402
-
-import pytest  # noqa: E402
 
 
 @pytest.fixture(autouse=True, scope="module")

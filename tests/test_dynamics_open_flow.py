@@ -54,8 +54,9 @@ def test_inflow_laws_give_the_prescribed_flux_and_its_integral():
         Inflow.from_function(cubic, quantity="pressure")
 
 
-def _speed(name, t):
-    """Prescribed mean speed U(t) (m/s) and its rate (m/s²) of each inflow."""
+def _speed(t):
+    """Prescribed mean speed U(t) (m/s) and its rate (m/s²): the same ramp for every
+    inflow of INFLOWS."""
     return U * np.clip(t / T_RAMP, 0, 1), np.where(t < T_RAMP, U / T_RAMP, 0.0)
 
 
@@ -77,7 +78,7 @@ def test_inflow_follows_bernoulli_and_splits_the_budget(name):
     sol = simulate(s, ImplicitMidpoint(dt), initial_state(s), t1=n * dt, save_every=1)
     assert sol.stats["newton_failures"] == 0
     t = sol["time"]
-    Ut, dUt = _speed(name, t)
+    Ut, dUt = _speed(t)
     # the boundary condition, exactly, and continuity along the tube: the flux is Φ₀(t) at
     # every node, up to the wall's axial vibration at the Nyquist frequency (amplitude
     # ≤ 1e-10 m, so ≤ A0·1e-10 m/Δt; measured 1e-6 relative)
@@ -90,15 +91,14 @@ def test_inflow_follows_bernoulli_and_splits_the_budget(name):
     # the first step's half impulse (the run starts from the continuous momentum; documented
     # in docs/user/results.md)
     s_el = sol.static["s_element"]
-    dU_k = np.where(t < T_RAMP - 1e-12, dUt, 0.0)
-    p_ref = P_EXT + RHO * dU_k[:, None] * (1.0 - s_el[None, :])
+    p_ref = P_EXT + RHO * dUt[:, None] * (1.0 - s_el[None, :])
     keep = (np.abs(t - T_RAMP) > 1e-12) & (t > 0)
     err = np.abs(sol["pressure"] - p_ref)[keep].max()
     assert err < 1e-9 * (P_EXT + RHO * U / T_RAMP), err  # measured ≈ 4e-12 relative
     # energy budget split between the ends (closed forms integrated exactly, U piecewise
     # linear: a fine trapezoid rule on 2000 sub-steps is exact to 1e-9)
     tf = np.linspace(0, t[-1], 2001)
-    Uf, dUf = _speed(name, tf)
+    Uf, _ = _speed(tf)
     w_out = -A0 * Uf * (0.5 * RHO * Uf**2 + P_EXT)
     W_out = np.concatenate([[0], np.cumsum(0.5 * (w_out[1:] + w_out[:-1]) * np.diff(tf))])
     W_out = np.interp(t, tf, W_out)

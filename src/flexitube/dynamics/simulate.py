@@ -152,7 +152,7 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, last_steps, t_start, n_fr
             # work done on the system at each open end (J); their sum closes the budget
             f["energy_inlet_work"] = w["inflow"] + half
             f["energy_outlet_work"] = w["outlet"]
-            f["energy_inflow_work"] = w["inflow"] + half + w["outlet"]
+            f["energy_inflow_work"] = f["energy_inlet_work"] + f["energy_outlet_work"]
             f["energy_dissipated"] = -w["dissipation"]
             f["energy_load_work"] = w["loads"]
             f["newton_iterations"] = it
