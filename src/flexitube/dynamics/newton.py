@@ -57,19 +57,44 @@ def _solve(lay, fac, srow, R):
 # accelerating plug flow in a nearly rigid pipe: its labels are fixed by the linear
 # constraints alone), and μ enters the pressure, the inlet reaction and the energy budget.
 MU_RTOL = 1e-9
+# ... unless the multipliers' update has stopped shrinking (θ_μ ≥ MU_STAGNATION) below
+# MU_RTOL_FLOOR: the saddle-point solve (block elimination without pivoting across blocks)
+# has a round-off floor in μ that can lie above MU_RTOL (seen: 1e-8 relative on the flowing
+# garden hose, where the chord iteration then refreshed its Jacobian at every step to chase
+# noise). μ does not feed back into the state within a step, so 1e-6 is far below any
+# physical use of the pressure and still far below the O(1e-3) error the test guards against.
+MU_RTOL_FLOOR = 1e-6
+MU_STAGNATION = 0.5
 
 
-def _err_of(lay, dX, X, tol):
-    """Scaled size of the update ``dX`` at iterate ``X``: max |δX_j| / scale_j, and with
-    fluid max|δμ| / (MU_RTOL (max|μ| + floor)) × tol, so that ``≤ tol`` means both tests."""
+def _update_size(lay, dX, X):
+    """(max_j |δX_j| / scale_j over the primal slots, max|δμ| / (max|μ| + floor)); the second
+    is 0 without a multiplier test (no fluid, cyclic tubes)."""
     e = jnp.max(jnp.abs(dX) * jnp.asarray(1.0 / lay.scale))
+    if lay.mu_floor is None:
+        return e, jnp.zeros_like(e)
+    free = jnp.asarray(~lay.fixed[:, 7])
+    mu = jnp.where(free, X[:, 7], 0.0)
+    dmu = jnp.where(free, dX[:, 7], 0.0)
+    m = jnp.max(jnp.abs(dmu)) / (jnp.max(jnp.abs(mu)) + lay.mu_floor)
+    return e, m
+
+
+def _err_of(lay, dX, X, tol, m_prev):
+    """Sizes of the update ``dX`` at iterate ``X``: (error, primal part, multipliers' part).
+
+    The primal part is max |δX_j| / scale_j; the multipliers' part m = max|δμ| / (max|μ| +
+    floor) (pass it back as ``m_prev`` at the next iteration). The error is the primal part,
+    and with fluid at least m / MU_RTOL × tol, so that ``error ≤ tol`` means both tests;
+    when m has stagnated (≥ MU_STAGNATION × ``m_prev``) below MU_RTOL_FLOOR it is at the
+    round-off floor of the solve and only the primal test applies. Non-finite → inf."""
+    ep, m = _update_size(lay, dX, X)
+    e = ep
     if lay.mu_floor is not None:
-        free = jnp.asarray(~lay.fixed[:, 7])
-        mu = jnp.where(free, X[:, 7], 0.0)
-        dmu = jnp.where(free, dX[:, 7], 0.0)
-        ref = MU_RTOL * (jnp.max(jnp.abs(mu)) + lay.mu_floor)
-        e = jnp.maximum(e, jnp.max(jnp.abs(dmu)) / ref * tol)
-    return jnp.where(jnp.isfinite(e), e, jnp.inf)
+        floor = (m <= MU_RTOL_FLOOR) & (m >= MU_STAGNATION * m_prev)
+        e = jnp.maximum(e, jnp.where(floor, 0.0, m / MU_RTOL * tol))
+    finite = jnp.isfinite(e) & jnp.isfinite(m)
+    return jnp.where(finite, e, jnp.inf), jnp.where(finite, ep, jnp.inf), m
 
 
 def newton(F, X0, lay: Layout, cyclic: bool, *, tol: float, max_iter: int, refresh: int = 0):
@@ -92,16 +117,18 @@ def newton(F, X0, lay: Layout, cyclic: bool, *, tol: float, max_iter: int, refre
         return (c[2] > tol) & (c[1] < max_iter)
 
     def body(c):
-        X, it, _, _, _ = c
+        X, it, _, _, _, m_prev = c
         if refresh:  # residual and Jacobian from one linearisation (one copy of F)
             fac, s, R, aux = _factor(F, X, lay, cyclic, with_value=True)
         else:
             R, aux = F(X)
             fac, s = fac0, s0
         dX = _solve(lay, fac, s, R)
-        return X - dX, it + 1, _err_of(lay, dX, X, tol), aux, X
+        e, _, m = _err_of(lay, dX, X, tol, m_prev)
+        return X - dX, it + 1, e, aux, X, m
 
-    _, it, err, aux, X = lax.while_loop(cond, body, (X0, 0, jnp.inf, aux0, X0))
+    init = (X0, 0, jnp.inf, aux0, X0, jnp.asarray(jnp.inf, X0.dtype))
+    _, it, err, aux, X, _ = lax.while_loop(cond, body, init)
     return X, it, err, err <= tol, aux
 
 
@@ -149,14 +176,17 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
     Iteration k solves J_c δX_k = F(X_k) with the cached factorisation J_c and sets
     X_{k+1} = X_k − δX_k. The Jacobian is re-evaluated at the current iterate X_k (and δX_k
     recomputed with it, from the same residual) when the cache is empty, or when the next
-    update is not expected to converge (θ_k |δX_k| > tol, θ_k = |δX_k|/|δX_{k−1}|) and either
+    update is not expected to converge (θ_k |δX_k| > tol, θ_k = |δX_k|/|δX_{k−1}|, measured
+    on the primal unknowns: the multipliers lag them by one iteration) and either
     θ_k > ``rate`` (the stale matrix has become a poor approximation) or the chord iteration
     would still need more than ``refresh_cost`` iterations, log(tol/|δX_k|)/log θ_k, at that
     rate — a refresh (the colour jvps and the factorisation) costs about as much as
     ``refresh_cost`` chord iterations (≈ 13 at N = 100, B = 6, benchmarks/README.md; the
     defaults are :class:`~flexitube.dynamics.implicit.ImplicitMidpoint`'s).
     A slow but steady contraction (θ ≈ 0.2 from far away, as on rings) is then refreshed
-    instead of taking 12–15 iterations. After a refresh the contraction is quadratic again
+    instead of taking 12–15 iterations. Once the primal unknowns have converged the matrix is
+    refreshed only if the multipliers' update still lies above MU_RTOL_FLOOR and shrinks by
+    less than ``rate`` per iteration. After a refresh the contraction is quadratic again
     (full Newton in the worst case).
 
     Returns (X, iterations, last scaled update, converged, aux(X), new cache, Jacobian
@@ -169,30 +199,36 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
         return (c[2] > tol) & (c[1] < max_iter)
 
     def body(c):
-        X, it, e_prev, _, _, fac, srow, nj = c
+        X, it, _, ep_prev, _, _, fac, srow, nj, m_prev, done_prev = c
         R, aux = F(X)
         dX = _solve(lay, fac, srow, R)
-        e = _err_of(lay, dX, X, tol)
-        theta = e / jnp.maximum(e_prev, 1e-300)
+        e, ep, m = _err_of(lay, dX, X, tol, m_prev)
+        theta = ep / jnp.maximum(ep_prev, 1e-300)
         # chord iterations still needed at this rate (θ < 1; inf when not contracting)
-        remaining = jnp.log(tol / jnp.maximum(e, 1e-300)) / jnp.log(
+        remaining = jnp.log(tol / jnp.maximum(ep, 1e-300)) / jnp.log(
             jnp.clip(theta, 1e-300, 1.0 - 1e-12))
-        stale = ((it == 0) & (nj == 0) & ~cache.valid) | (e == jnp.inf) | (
-            (it > 0) & (theta * e > tol) & ((theta > rate) | (remaining > refresh_cost)))
+        slow = (it > 0) & (theta * ep > tol) & ((theta > rate) | (remaining > refresh_cost))
+        done = (it > 0) & (theta * ep <= tol)  # the next primal update is below tol
+        # μ lags the primal unknowns by one iteration: judge its rate only after that
+        slow_mu = done & done_prev & (m > MU_RTOL_FLOOR) & (m > rate * m_prev)
+        stale = ((it == 0) & (nj == 0) & ~cache.valid) | (e == jnp.inf) | slow | slow_mu
 
         def refresh(_):
             fac2, s2 = _factor(F, X, lay, cyclic)
             dX2 = _solve(lay, fac2, s2, R)
-            return fac2, s2, dX2, _err_of(lay, dX2, X, tol), nj + 1
+            e2, ep2, m2 = _err_of(lay, dX2, X, tol, m_prev)
+            return fac2, s2, dX2, e2, ep2, nj + 1, m2
 
         def keep(_):
-            return fac, srow, dX, e, nj
+            return fac, srow, dX, e, ep, nj, m
 
-        fac, srow, dX, e, nj = lax.cond(stale, refresh, keep, None)
-        return X - dX, it + 1, e, aux, X, fac, srow, nj
+        fac, srow, dX, e, ep, nj, m = lax.cond(stale, refresh, keep, None)
+        return X - dX, it + 1, e, ep, aux, X, fac, srow, nj, m, done & ~stale
 
-    init = (X0, 0, jnp.inf, aux0, X0, cache.factor, cache.srow, jnp.zeros((), jnp.int32))
-    _, it, err, aux, X, fac, srow, nj = lax.while_loop(cond, body, init)
+    inf = jnp.asarray(jnp.inf, X0.dtype)
+    init = (X0, 0, inf, inf, aux0, X0, cache.factor, cache.srow, jnp.zeros((), jnp.int32), inf,
+            jnp.zeros((), bool))
+    _, it, err, _, aux, X, fac, srow, nj, _, _ = lax.while_loop(cond, body, init)
     ok = err <= tol
     # a failed solve may leave a useless matrix behind: the next solve starts afresh
     new = NewtonCache(fac, srow, (cache.valid | (nj > 0)) & ok, cache.jacobians + nj)
