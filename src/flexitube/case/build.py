@@ -685,34 +685,22 @@ def _unit_of(case: Case, key: str) -> str:
     return _unit(parts)
 
 
-def _growth(sys):
-    """(largest Re λ in 1/s, |Im λ| of that mode in rad/s) of ``sys`` about its equilibrium."""
-    from flexitube.dynamics import growth_rate, linearise
-
-    eq = _equilibrium(sys)
-    return growth_rate(linearise(sys, eq.state))
-
-
-def _unstable(g: float, w: float) -> float:
-    """Growth rate minus a round-off allowance: an undamped, conservative system has
-    eigenvalues on the imaginary axis, computed with |Re λ| ~ 1e-12 |λ|; > 0 means unstable."""
-    return g - 1e-8 * max(1.0, abs(w))
-
-
 def critical_value(case: Case, key: str | None = None, *, low: float | None = None,
                    high: float | None = None, n_scan: int = 9) -> CriticalResult:
     """First value of the numeric case key ``key`` (default ``critical.param``), going from
-    ``low`` to ``high`` (either order), at which the equilibrium loses stability: the largest
-    growth rate Re λ of the case linearised about its equilibrium
-    (flexitube.dynamics.linearise) is scanned at ``n_scan`` points and the crossing located
-    by Brent's method to ``critical.tolerance`` (relative). Flutter if the critical mode
-    oscillates, divergence if it is static.
+    ``low`` to ``high`` (either order), at which the equilibrium loses stability: the
+    spectrum of the case linearised about its equilibrium (flexitube.dynamics.linearise) is
+    scanned at ``n_scan`` points and the crossing of the least stable eigenvalue located by
+    Brent's method to ``critical.tolerance`` (relative;
+    :func:`flexitube.dynamics.linearise.critical_parameter`, equilibria warm-started from
+    the nearest value solved). Flutter if the critical mode oscillates, divergence if it is
+    static.
 
     ``low`` defaults to ``critical.low`` or 0; ``high`` to ``critical.high`` or, when not
     given, the interval is doubled from max(2 × the case value, 1) until stability is lost
     (at most 6 doublings).
     """
-    from scipy.optimize import brentq
+    from flexitube.dynamics.linearise import SteadyStates, critical_parameter
 
     key = key or case.critical.param
     base = case.numeric(key)
@@ -721,17 +709,11 @@ def critical_value(case: Case, key: str | None = None, *, low: float | None = No
     if hi is not None and hi == lo:
         raise ParameterError("--high", f"must differ from the lower end ({lo:g})", hi)
     fixed = steady(case)
-    cache: dict[float, tuple[float, float]] = {}
 
-    def growth(x):
-        x = float(x)
-        if x not in cache:
-            cache[x] = _growth(system(fixed.with_value(key, x)))
-        return cache[x]
+    def make(x):
+        return system(fixed.with_value(key, float(x)))
 
-    def f(x):
-        return _unstable(*growth(x))
-
+    states = SteadyStates(make, steps=4)
     tol = case.critical.tolerance
     if hi is None:
         top = max(2 * abs(base), 1.0, abs(lo) + 1.0)
@@ -740,36 +722,23 @@ def critical_value(case: Case, key: str | None = None, *, low: float | None = No
         tops = [hi]
     unit = _unit_of(case, key)
     u = f" {unit}" if unit else ""
-    found = None
-    start = lo
-    for b in tops:
-        xs = np.linspace(start, b, n_scan)
-        prev = None
-        for x in xs:
-            if f(x) > 0:
-                found = (prev, x)
+    found, start = None, lo
+    try:
+        for b in tops:
+            found = critical_parameter(make, start, b, n_scan=n_scan,
+                                       xtol=tol * max(abs(start), abs(b), 1e-300),
+                                       states=states)
+            if found is not None:
                 break
-            prev = x
-        if found is not None:
-            break
-        start = b
+            start = b
+    except RuntimeError as exc:  # an equilibrium that Newton cannot find
+        raise ParameterError("case", f"no static equilibrium found ({exc})") from None
     if found is None:
         return CriticalResult(key, None, unit, None, None, [lo, tops[-1]], {},
                               f"{key}: stable over [{lo:g}, {tops[-1]:g}]{u}")
-    a, b = found
-    if a is None:
-        xc = lo
-        message_tail = " (already unstable at the lower end)"
-    else:
-        xc = brentq(f, a, b, xtol=tol * max(abs(a), abs(b), 1e-300))
-        message_tail = ""
-    step = 1e-3 * max(abs(b - (a if a is not None else lo)), 1e-12)
-    beyond = xc + (step if b > (a if a is not None else lo) else -step)
-    # just past the threshold the mode that lost stability is the one that grows (at the
-    # threshold itself, undamped modes tie with it at Re λ ≈ 0)
-    _, w = growth(beyond)
-    kind = "divergence" if w < 1e-6 else "flutter"
-    freq = w / (2 * np.pi) if kind == "flutter" else 0.0
+    xc, kind = found.value, found.kind
+    tail = " (already unstable at the lower end)" if xc == lo else ""
+    freq = found.frequency / (2 * np.pi) if kind == "flutter" else 0.0
     groups = {}
     if key == "fluid.speed":
         g = fixed.with_value(key, xc).dimensionless()
@@ -777,4 +746,4 @@ def critical_value(case: Case, key: str | None = None, *, low: float | None = No
     what = f"flutter at {freq:.4g} Hz" if kind == "flutter" else "divergence"
     extra = f" (u = {groups['u']:.4g}, β = {groups['beta']:.3g})" if groups else ""
     return CriticalResult(key, float(xc), unit, kind, float(freq), [lo, float(b)], groups,
-                          f"critical {key} = {xc:.6g}{u}: {what}{extra}{message_tail}")
+                          f"critical {key} = {xc:.6g}{u}: {what}{extra}{tail}")

@@ -1,93 +1,116 @@
 """Static equilibria (with steady through-flow) by Newton with load/flow continuation.
 
 A steady state has the wall at rest and a uniform node flux Φ = Φ₀ (so every V̇_e = 0); the
-discrete Euler–Lagrange equations reduce to (docs/theory/discretisation.md §6)
+discrete Euler–Lagrange equations reduce to (docs/theory/discretisation.md §7)
 
     ∇_ε L(q ⊕ ε, v₀) + f_nc(q, v₀) + G(q)ᵀ μ = 0,    g(q) = 0,    v₀ = (0, 0, Φ₀),
 
 whose fluid rows are the discrete Bernoulli law p_e + ½ρU_e² = const, with μ = −p_ext at the
-outlet. The unknowns use the same banded cell layout as the time stepper.
+outlet. Residual and Jacobian come from :func:`flexitube.dynamics.derivatives.
+residual_and_jacobian` — the function the linearisation uses too, compiled once per tube
+structure — and each Newton update is a sparse LU solve in SciPy (no compilation). A state
+that already solves the equations (the straight tube with through-flow, a tube at rest
+without loads) is recognised by its first update being below the tolerance.
 """
 
 from __future__ import annotations
 
 import dataclasses
 
-import jax
 import numpy as np
 
-from flexitube._jax import jnp
+from flexitube.dynamics import derivatives as dv
 from flexitube.dynamics import discrete as dd
 from flexitube.dynamics.discrete import Config, Tangent
-from flexitube.dynamics.layout import from_cells, make_layout, to_cells
-from flexitube.dynamics.newton import newton
-from flexitube.dynamics.state import State, initial_state
+from flexitube.dynamics.layout import from_cells, make_layout
+from flexitube.dynamics.newton import MU_RTOL, _err_of
+from flexitube.dynamics.state import State, consistent_config, reference_config
 from flexitube.dynamics.system import TubeSystem
 from flexitube.model.rotations import quat_exp, quat_mul
-
-
-def steady_velocity(sys: TubeSystem, cfg: Config, t=0.0, flux=None) -> Tangent:
-    """Wall at rest, uniform node flux Φ₀ (m³/s) = the inflow at ``t`` (or ``flux``)."""
-    phi = dd.inflow_flux(sys, jnp.asarray(t, dtype=jnp.float64)) if flux is None else flux
-    return Tangent(jnp.zeros_like(cfg.r), jnp.zeros((sys.n_elements, 3)),
-                   jnp.full(sys.n_nodes, 1.0) * phi)
-
-
-def static_residual(sys: TubeSystem, cfg: Config, mu, vel: Tangent, t=0.0) -> Tangent:
-    """Rows ∇_ε L + f_nc + Gᵀμ of the steady problem (cotangent layout) at (cfg, μ)."""
-    z = dd.zeros_like_tangent(cfg)
-    A = dd.grad_config(lambda c: dd.lagrangian(sys, c, vel), cfg)
-    if sys.nonconservative:
-        rates = dd.strain_rates(sys, cfg, vel)
-        A = A + dd.nonconservative_force(sys, cfg, vel, t, rates)
-    if sys.has_fluid:
-        _, Gvjp = jax.vjp(lambda e: dd.constraint(sys, dd.retract(cfg, e)), z)
-        A = A + Gvjp(mu)[0]
-    return A
-
-
-def _solve(sys, cfg_ref, X0, vel_fn, tol, max_iter):
-    lay = make_layout(sys, gauge=True)
-    fixed = jnp.asarray(lay.fixed)
-
-    def cfg_of(X):
-        dr, xi, dchi, mu = from_cells(lay, sys, jnp.where(fixed, 0.0, X))
-        return Config(cfg_ref.r + dr, quat_mul(cfg_ref.q, quat_exp(xi)), cfg_ref.chi + dchi,
-                      cfg_ref.vref), mu
-
-    def F(X):
-        cfg, mu = cfg_of(X)
-        vel = vel_fn(cfg)
-        A = static_residual(sys, cfg, mu, vel)
-        B = dd.constraint(sys, cfg) if sys.has_fluid else jnp.zeros(sys.n_elements)
-        R = to_cells(lay, sys, A.r, A.w, A.chi, B)
-        return jnp.where(fixed, X, R), None
-
-    X, it, err, ok, _ = newton(F, jnp.where(fixed, 0.0, X0), lay, sys.cyclic, tol=tol,
-                               max_iter=max_iter, refresh=1)
-    cfg, mu = cfg_of(X)
-    return cfg, mu, it, err, ok
-
-
-@jax.jit
-def _solve_jit(sys, cfg_ref, X0, tol):
-    return _solve(sys, cfg_ref, X0, lambda c: steady_velocity(sys, c), tol, 40)
-
-
-@jax.jit
-def _steady_momentum(sys, cfg):
-    return dd.momentum(sys, cfg, steady_velocity(sys, cfg))
 
 
 @dataclasses.dataclass
 class Equilibrium:
     """A steady state: ``state`` (wall at rest, steady flux), ``pressure`` p = −μ (Pa, per
-    element), Newton ``iterations`` per continuation step and ``converged``."""
+    element), Newton ``iterations`` per continuation step, ``converged``, ``flux`` Φ₀
+    (m³/s), the uniform node flux of the state, and ``jacobian``, the Jacobian blocks of
+    :func:`~flexitube.dynamics.derivatives.residual_and_jacobian` at the state (what
+    :func:`~flexitube.dynamics.linearise.linearise` needs: passed on, not recomputed)."""
 
     state: State
     pressure: np.ndarray
     iterations: list
     converged: bool
+    flux: float = 0.0
+    jacobian: tuple | None = dataclasses.field(default=None, repr=False)
+
+
+def steady_flux(sys: TubeSystem, t: float = 0.0) -> float:
+    """Uniform node flux Φ₀ (m³/s) of a steady state of ``sys``: the prescribed inflow at
+    ``t`` s (inflow factor included), 0 without through-flow."""
+    if not sys.open_flow:
+        return 0.0
+    return float(dd.inflow_flux(sys, np.float64(t)))
+
+
+def _numpy_config(cfg: Config) -> Config:
+    return Config(*(np.asarray(a, dtype=float) for a in (cfg.r, cfg.q, cfg.chi, cfg.vref)))
+
+
+def newton_solve(sys: TubeSystem, cfg: Config, mu, flux: float, *, tol: float = 1e-11,
+                 max_iter: int = 40, t: float = 0.0):
+    """Full Newton for the steady equations of ``sys`` from (``cfg``, ``mu``) with node flux
+    ``flux`` (m³/s). Each iteration evaluates the residual and its banded Jacobian at the
+    current iterate (the chart is re-centred there, so the update is a plain increment
+    (Δr, θ, Δχ, Δμ), frames Λ exp(θ̂)), equilibrates the rows and solves with SciPy's sparse
+    LU. Accepted when the scaled update is below ``tol`` (positions / Δs, rotations in rad,
+    labels / A0Δs) and the multipliers' update below ``MU_RTOL`` relative
+    (:func:`flexitube.dynamics.newton._err_of`); the final update is applied.
+
+    Returns (cfg, mu, iterations, converged)."""
+    import scipy.sparse.linalg as spla
+
+    lay = make_layout(sys, gauge=True)
+    free = dv.variable_slots(sys) & ~lay.fixed
+    idx = dv.slot_index(sys, 0)[free]
+    cfg = _numpy_config(cfg)
+    mu = np.asarray(mu, dtype=float)
+    m_prev = np.inf
+    for it in range(1, max_iter + 1):
+        R, blocks = dv.residual_and_jacobian(sys, cfg, mu, flux, t)
+        J = dv.assemble(blocks, sys.cyclic)[idx][:, idx]
+        r = np.asarray(R).reshape(-1)[idx]
+        scale = 1.0 / np.maximum(abs(J).max(axis=1).toarray().ravel(), 1e-300)
+        J = J.multiply(scale[:, None]).tocsc()
+        try:
+            dx = spla.splu(J).solve(scale * r)
+        except RuntimeError:  # singular Jacobian
+            return cfg, mu, it, False
+        dX = np.zeros((lay.n_cells, lay.cell))
+        dX[free] = dx
+        X = np.zeros_like(dX)
+        if lay.cell == 8:
+            X[:, 7][free[:, 7]] = mu_cells(lay, sys, mu)[free[:, 7]]
+        err, _, m_prev = _err_of(lay, dX, X, tol, m_prev)
+        dr, th, dchi, dmu = from_cells(lay, sys, -dX)
+        cfg = Config(cfg.r + dr, quat_mul(cfg.q, quat_exp(th)), cfg.chi + dchi, cfg.vref)
+        mu = mu + dmu if sys.has_fluid else mu
+        if not np.all(np.isfinite(cfg.r)):
+            return cfg, mu, it, False
+        if err <= tol:
+            return cfg, mu, it, True
+    return cfg, mu, max_iter, False
+
+
+def mu_cells(lay, sys: TubeSystem, mu) -> np.ndarray:
+    """The multipliers ``mu`` (N,) in their cell slots (column 7 of the layout), NumPy."""
+    out = np.zeros(lay.n_cells)
+    nn = sys.n_nodes
+    if sys.cyclic:
+        out[:nn] = np.roll(mu, 1)
+    else:
+        out[1:nn] = mu
+    return out
 
 
 def equilibrium(sys: TubeSystem, guess: State | None = None, *, steps: int = 1,
@@ -95,36 +118,53 @@ def equilibrium(sys: TubeSystem, guess: State | None = None, *, steps: int = 1,
     """Static equilibrium of ``sys`` (gravity, point loads, steady through-flow).
 
     Continuation: the load factor (gravity and point loads) and the inflow factor are raised
-    together from 1/steps to 1 in ``steps`` equal increments, each solved by full Newton with
-    the banded Jacobian from the previous solution. ``guess`` (a :class:`State`) seeds the
-    first step — e.g. a perturbed shape to land on a buckled branch. Raises ``RuntimeError``
-    if Newton fails and ``throw``.
+    together from 1/steps to 1 in ``steps`` equal increments, each solved by full Newton
+    (:func:`newton_solve`) from the previous solution. ``guess`` (a :class:`State`) seeds the
+    first step — e.g. a perturbed shape to land on a buckled branch, or the equilibrium at a
+    nearby parameter value (a warm start: then ``steps=1``). Raises ``RuntimeError`` if
+    Newton fails and ``throw``.
     """
-    st = initial_state(sys) if guess is None else guess
-    cfg_ref = st.config
-    lay = make_layout(sys, gauge=True)
-    X = jnp.zeros((lay.n_cells, lay.cell))
-    if lay.cell == 8:
-        X = to_cells(lay, sys, X[: sys.n_nodes, 0:3], X[: sys.n_elements, 3:6],
-                     X[: sys.n_nodes, 6], st.mu)
+    if guess is None:
+        ref = reference_config(sys)
+        cfg = consistent_config(sys, ref.r, ref.q)
+        mu = np.full(sys.n_elements, -float(sys.outlet_pressure) if sys.open_flow else 0.0)
+        t0 = 0.0
+    else:
+        cfg, mu, t0 = guess.config, np.asarray(guess.mu, dtype=float), float(guess.t)
     its, ok_all = [], True
-    cfg = cfg_ref
-    mu = st.mu
     for k in range(1, steps + 1):
         lam = k / steps
         s_k = dataclasses.replace(sys, load_factor=lam * sys.load_factor,
                                   inflow_factor=lam * sys.inflow_factor)
-        cfg, mu, it, err, ok = _solve_jit(s_k, cfg_ref, X, tol)
+        cfg, mu, it, ok = newton_solve(s_k, cfg, mu, steady_flux(s_k, t0), tol=tol)
         its.append(int(it))
         ok_all &= bool(ok)
-        # restart the next step from the solution (new reference = this solution)
-        cfg_ref = cfg
-        X = jnp.zeros_like(X)
-        if lay.cell == 8:
-            X = to_cells(lay, sys, X[: sys.n_nodes, 0:3], X[: sys.n_elements, 3:6],
-                         X[: sys.n_nodes, 6], mu)
+        if not ok:
+            break
     if throw and not ok_all:
         raise RuntimeError(f"equilibrium: Newton did not converge (iterations {its})")
-    p = _steady_momentum(sys, cfg)
-    state = State(st.t, cfg, p, mu, dd.zeros_tangent(sys))
-    return Equilibrium(state, np.asarray(-mu), its, ok_all)
+    flux = steady_flux(sys, t0)
+    state, blocks = steady_state(sys, cfg, mu, flux, t0)
+    return Equilibrium(state, -np.asarray(mu), its, ok_all, flux, blocks)
+
+
+def steady_state(sys: TubeSystem, cfg: Config, mu, flux: float, t: float = 0.0):
+    """The :class:`State` at (``cfg``, ``mu``) with the wall at rest and the uniform node flux
+    ``flux`` (m³/s), and the Jacobian blocks there: its momenta are the ẏ rows of
+    :func:`~flexitube.dynamics.derivatives.residual_and_jacobian` (∂L/∂v at v₀)."""
+    import jax.numpy as jnp
+
+    lay = make_layout(sys)
+    R, blocks = dv.residual_and_jacobian(sys, cfg, np.asarray(mu), flux, t)
+    pr, pw, pchi, _ = from_cells(lay, sys, np.asarray(R)[:, lay.cell:])
+    nn, N = sys.n_nodes, sys.n_elements
+    as_j = lambda a: jnp.asarray(a, dtype=jnp.float64)  # noqa: E731
+    cfg_j = Config(as_j(cfg.r), as_j(cfg.q), as_j(cfg.chi), as_j(cfg.vref))
+    p = Tangent(as_j(pr), as_j(pw), as_j(pchi if sys.has_fluid else np.zeros(nn)))
+    zero = Tangent(jnp.zeros((nn, 3)), jnp.zeros((N, 3)), jnp.zeros(nn))
+    state = State(jnp.asarray(t, dtype=jnp.float64), cfg_j, p, as_j(mu), zero)
+    return state, tuple(np.asarray(b) for b in blocks)
+
+
+__all__ = ["Equilibrium", "MU_RTOL", "equilibrium", "newton_solve", "steady_flux",
+           "steady_state"]

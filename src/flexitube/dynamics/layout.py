@@ -100,14 +100,16 @@ def to_cells(lay: Layout, sys: TubeSystem, r, w, chi=None, mu=None):
 
 
 def from_cells(lay: Layout, sys: TubeSystem, X):
-    """Inverse of :func:`to_cells`: (r, w, chi, mu) (chi, mu are zeros without fluid)."""
+    """Inverse of :func:`to_cells`: (r, w, chi, mu) (chi, mu are zeros without fluid).
+    NumPy in, NumPy out."""
+    xp = np if isinstance(X, np.ndarray) else jnp
     nn, N = sys.n_nodes, sys.n_elements
     r = X[:nn, 0:3]
     w = X[:N, 3:6]
     if lay.cell == 8:
-        mu = jnp.roll(X[:nn, 7], -1) if sys.cyclic else X[1:nn, 7]
+        mu = xp.roll(X[:nn, 7], -1) if sys.cyclic else X[1:nn, 7]
         return r, w, X[:nn, 6], mu
-    return r, w, jnp.zeros(nn), jnp.zeros(N)
+    return r, w, xp.zeros(nn), xp.zeros(N)
 
 
 def blocks(lay: Layout, X):

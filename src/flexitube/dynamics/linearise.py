@@ -6,139 +6,236 @@ the steady flux v₀ added to the label rates, the discrete equations of motion
 
     E(x, ẋ, ẍ) = d/dt ∂ℒ/∂ẋ − ∂ℒ/∂x − Q_nc(x, ẋ) = 0,   ℒ = L + μ₀·g,   G₀ x = 0,
 
-are differentiated by ``jax.jacfwd``: M = ∂E/∂ẍ, C = ∂E/∂ẋ (gyroscopic + damping + the
-outlet's velocity terms), K = ∂E/∂x (elastic, geometric, pressure and circulatory terms).
-The constraint is eliminated with a null-space basis Z of G₀ (the fluid is then slaved to the
-wall motion: the non-local fluid inertia of model.md §2.7 appears as dense blocks).
-Eigenvalues λ of λ²M + λC + K: stable iff every Re λ ≤ 0.
+linearise to M ẍ + C ẋ + K x − G₀ᵀδμ = 0 with M = ℒ_ẋẋ, C = ℒ_ẋx − ℒ_xẋ − ∂Q/∂ẋ (gyroscopic +
+damping + the outlet's velocity terms), K = −ℒ_xx − ∂Q/∂x (elastic, geometric, pressure and
+circulatory terms). All of them are the banded Jacobian of
+:func:`flexitube.dynamics.derivatives.residual_and_jacobian` (the function the equilibrium
+solver uses: one compile per tube structure), assembled as sparse matrices. The constraint is
+eliminated with a null-space basis Z of G₀ (the fluid is then slaved to the wall motion: the
+non-local fluid inertia of model.md §2.7 appears as dense blocks).
+
+Eigenvalues λ of λ²M + λC + K: stable iff every Re λ ≤ 0. The spectrum is computed on the
+uncoupled blocks of the linear system (the connected components of its sparsity graph: about
+a straight tube the two bending planes, the axial motion with the fluid, and the torsion are
+independent), each reduced by its own null space and solved as a dense eigenproblem
+(:func:`flexitube.stability.quadeig.companion_eig`) — eigenvalues only where only the growth
+rate is asked for.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from functools import cached_property
 
-import jax
 import numpy as np
 import scipy.linalg as sla
+import scipy.sparse as sp
 
 from flexitube._jax import jnp
+from flexitube.dynamics import derivatives as dv
 from flexitube.dynamics import discrete as dd
 from flexitube.dynamics.discrete import Tangent
-from flexitube.dynamics.equilibrium import equilibrium
+from flexitube.dynamics.equilibrium import equilibrium, steady_flux
 from flexitube.dynamics.layout import make_layout
 from flexitube.dynamics.state import State
 from flexitube.dynamics.system import TubeSystem
-from flexitube.model.rotations import dexp_so3
+from flexitube.stability.quadeig import companion_eig, single_threaded_blas
 
 
 @dataclasses.dataclass
 class LinearSystem:
-    """M ẍ + C ẋ + K x = 0 in reduced coordinates y (x = Z y).
+    """M ẍ + C ẋ + K x − Gᵀδμ = 0, G x = 0, about a steady state.
 
-    ``M, C, K`` (reduced, SI per generalised coordinate), ``Z`` (n_free × n_red), the
-    unreduced ``M_full, C_full, K_full``, constraint Jacobian ``G`` and ``free`` (index of
-    each unreduced coordinate in the flat (r, θ, χ) vector)."""
+    Unreduced (sparse, SciPy CSR): ``M_full``, ``C_full``, ``K_full`` over the free
+    coordinates, ``G`` (one row per fluid element); ``free`` is the index of each free
+    coordinate in the flat (r (n_nodes × 3), θ (N × 3), χ (n_nodes)) vector (SI per
+    coordinate: m, rad, m³). Reduced (dense, computed when first used) in the coordinates y
+    of x = Z y: ``Z`` (orthonormal null-space basis of G), ``M``, ``C``, ``K``."""
 
-    M: np.ndarray
-    C: np.ndarray
-    K: np.ndarray
-    Z: np.ndarray
-    M_full: np.ndarray
-    C_full: np.ndarray
-    K_full: np.ndarray
-    G: np.ndarray
+    M_full: sp.csr_matrix
+    C_full: sp.csr_matrix
+    K_full: sp.csr_matrix
+    G: sp.csr_matrix
     free: np.ndarray
 
+    @cached_property
+    def Z(self) -> np.ndarray:
+        if self.G.shape[0] == 0:
+            return np.eye(self.M_full.shape[0])
+        return sla.null_space(self.G.toarray())
 
-def _free_index(sys: TubeSystem) -> np.ndarray:
+    def _reduce(self, A) -> np.ndarray:
+        return self.Z.T @ (A @ self.Z)
+
+    @cached_property
+    def M(self) -> np.ndarray:
+        return self._reduce(self.M_full)
+
+    @cached_property
+    def C(self) -> np.ndarray:
+        return self._reduce(self.C_full)
+
+    @cached_property
+    def K(self) -> np.ndarray:
+        return self._reduce(self.K_full)
+
+
+def _flux_of(sys: TubeSystem, state: State) -> float:
+    """The steady node flux of ``state``: the inflow at its time (open tubes), the mean
+    flux of its velocities (rings and periodic tubes with fluid), 0 otherwise."""
+    if sys.open_flow:
+        return steady_flux(sys, float(state.t))
+    if sys.cyclic and sys.has_fluid:
+        from flexitube.dynamics.state import project_velocity
+
+        v, _ = project_velocity(sys, state.config, state.momentum, state.t)
+        return float(jnp.mean(v.chi))
+    return 0.0
+
+
+def _coordinates(sys: TubeSystem):
+    """(y, ẏ, μ global indices of :func:`~flexitube.dynamics.derivatives.assemble`, flat
+    index of each y) for the linearisation's free coordinates, y in flat order and μ by
+    element. Supports, the inlet label and closed ends are fixed; for open tubes also the
+    rigid twist of a tube without clamped end (gauge)."""
     lay = make_layout(sys, gauge=not sys.cyclic)
-    nn, N = sys.n_nodes, sys.n_elements
-    fr = ~lay.fixed[:nn, 0:3]
-    fw = ~lay.fixed[:N, 3:6]
-    fc = ~lay.fixed[:nn, 6] if lay.cell == 8 else np.zeros(nn, bool)
-    return np.flatnonzero(np.concatenate([fr.ravel(), fw.ravel(), fc.ravel()]))
-
-
-def _unflat(sys, x):
-    nn, N = sys.n_nodes, sys.n_elements
-    return Tangent(x[: 3 * nn].reshape(nn, 3), x[3 * nn: 3 * nn + 3 * N].reshape(N, 3),
-                   x[3 * nn + 3 * N:])
-
-
-def _flat(t: Tangent):
-    return jnp.concatenate([t.r.ravel(), t.w.ravel(), t.chi.ravel()])
-
-
-@jax.jit
-def _matrices(sys: TubeSystem, state: State, free):
-    cfg_eq, mu0 = state.config, state.mu
-    from flexitube.dynamics.state import project_velocity
-
-    # base velocity: wall at rest, the state's own node fluxes (the inflow for open tubes,
-    # the circulating flux for periodic tubes and rings)
-    vs, _ = project_velocity(sys, cfg_eq, state.momentum, state.t)
-    v0 = Tangent(jnp.zeros_like(cfg_eq.r), jnp.zeros((sys.n_elements, 3)), vs.chi)
-    nn, N = sys.n_nodes, sys.n_elements
-    n_all = 3 * nn + 3 * N + nn
-
-    def embed(y):
-        return jnp.zeros(n_all).at[free].set(y)
-
-    def chart(y, yd):
-        x, xd = _unflat(sys, embed(y)), _unflat(sys, embed(yd))
-        cfg = dd.retract(cfg_eq, x)
-        w = jnp.einsum("eij,ej->ei", dexp_so3(x.w), xd.w)
-        vel = Tangent(xd.r, w, xd.chi) + v0
-        return cfg, vel, x
-
-    def Lc(y, yd):
-        cfg, vel, _ = chart(y, yd)
-        L = dd.lagrangian(sys, cfg, vel)
-        if sys.has_fluid:
-            L = L + jnp.sum(mu0 * dd.constraint(sys, cfg))
-        return L
-
-    def Qc(y, yd):
-        cfg, vel, x = chart(y, yd)
-        rates = dd.strain_rates(sys, cfg, vel)
-        f = dd.nonconservative_force(sys, cfg, vel, 0.0, rates)
-        fw = jnp.einsum("eji,ej->ei", dexp_so3(x.w), f.w)  # T(θ)ᵀ τ
-        return _flat(Tangent(f.r, fw, f.chi))[free]
-
-    # E_i = ∂²ℒ/∂ẏ_i∂y_j ẏ_j + ∂²ℒ/∂ẏ_i∂ẏ_j ÿ_j − ∂ℒ/∂y_i − Q_i, hence at (0, 0, 0):
-    # M = ℒ_ẏẏ, C = B − Bᵀ − Q_ẏ (B = ℒ_ẏy), K = −ℒ_yy − Q_y (second derivatives only)
-    z = jnp.zeros(free.shape[0])
-    n = free.shape[0]
-    H = jax.hessian(lambda w: Lc(w[:n], w[n:]))(jnp.zeros(2 * n))
-    Hyy, Hyd, Hdd = H[:n, :n], H[n:, :n], H[n:, n:]
-    M = Hdd
-    C = Hyd - Hyd.T
-    K = -Hyy
-    if sys.nonconservative:
-        Qy, Qd = jax.jacfwd(Qc, argnums=(0, 1))(z, z)
-        C = C - Qd
-        K = K - Qy
-
-    def g(y):
-        cfg, _, _ = chart(y, z)
-        return dd.constraint(sys, cfg)
-
-    G = jax.jacfwd(g)(z) if sys.has_fluid else jnp.zeros((0, free.shape[0]))
-    return M, C, K, G
-
-
-def linearise(sys: TubeSystem, state: State) -> LinearSystem:
-    """Linearised equations (M, C, K) about the equilibrium ``state`` (wall at rest, steady
-    flux; e.g. from :func:`flexitube.dynamics.equilibrium.equilibrium`), constraint
-    eliminated. Units: SI per coordinate (m, rad, m³)."""
-    free = _free_index(sys)
-    M, C, K, G = (np.asarray(a) for a in _matrices(sys, state, jnp.asarray(free)))
-    if G.shape[0]:
-        Z = sla.null_space(G)
+    var = dv.variable_slots(sys)
+    free = var[:, :7] & ~lay.fixed[:, :7]
+    cells, slots = np.nonzero(free)
+    flat = dv.flat_index(sys)[cells, slots]
+    order = np.argsort(flat)
+    i0, i1 = dv.slot_index(sys, 0), dv.slot_index(sys, 1)
+    y = i0[cells, slots][order]
+    yd = i1[cells, slots][order]
+    if lay.cell == 8:
+        mcells = np.nonzero(var[:, 7] & ~lay.fixed[:, 7])[0]
+        element = (mcells - 1) % sys.n_elements
+        mu = i0[mcells[np.argsort(element)], 7]
     else:
-        Z = np.eye(M.shape[0])
-    red = lambda A: Z.T @ A @ Z  # noqa: E731
-    return LinearSystem(red(M), red(C), red(K), Z, M, C, K, G, free)
+        mu = np.zeros(0, int)
+    return y, yd, mu, flat[order]
+
+
+def linear_system(sys: TubeSystem, blocks) -> LinearSystem:
+    """:class:`LinearSystem` from the Jacobian blocks of
+    :func:`~flexitube.dynamics.derivatives.residual_and_jacobian` (module docstring)."""
+    H = dv.assemble(blocks, sys.cyclic)
+    y, yd, mu, flat = _coordinates(sys)
+    Hy = H[y]
+    Hd = H[yd]
+    K = -Hy[:, y]
+    M = Hd[:, yd]
+    C = Hd[:, y] - Hy[:, yd]
+    G = H[mu][:, y]
+    return LinearSystem(M.tocsr(), C.tocsr(), K.tocsr(), G.tocsr(), flat)
+
+
+def linearise(sys: TubeSystem, state, *, flux: float | None = None) -> LinearSystem:
+    """Linearised equations (M, C, K, G) about the steady ``state`` (wall at rest, uniform
+    node flux ``flux`` m³/s, by default the state's own: :func:`_flux_of`). ``state`` may be
+    an :class:`~flexitube.dynamics.equilibrium.Equilibrium`, whose Jacobian is then used as
+    it is. Units: SI per coordinate (m, rad, m³)."""
+    from flexitube.dynamics.equilibrium import Equilibrium
+
+    if isinstance(state, Equilibrium):
+        if state.jacobian is not None and flux is None:
+            return linear_system(sys, state.jacobian)
+        flux = state.flux if flux is None else flux
+        state = state.state
+    if flux is None:
+        flux = _flux_of(sys, state)
+    _, blocks = dv.residual_and_jacobian(sys, state.config, state.mu, float(flux), 0.0)
+    return linear_system(sys, blocks)
+
+
+# --------------------------------------------------------------------------- spectra
+
+
+def components(lin: LinearSystem) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The uncoupled blocks of ``lin``: (coordinate indices, constraint rows) of each
+    connected component of the graph whose edges are the non-zero entries of M, C, K and G
+    (an exact zero is no coupling; a constraint row couples every coordinate it involves).
+    Components without coordinates are dropped."""
+    from scipy.sparse.csgraph import connected_components
+
+    n, m = lin.M_full.shape[0], lin.G.shape[0]
+    A = (abs(lin.M_full) + abs(lin.C_full) + abs(lin.K_full)).tocsr()
+    Gp = abs(lin.G)
+    graph = sp.bmat([[A, Gp.T], [Gp, None]], format="csr") if m else A
+    _, label = connected_components(graph, directed=False)
+    out = []
+    for c in np.unique(label[:n]):
+        out.append((np.flatnonzero(label[:n] == c), np.flatnonzero(label[n:] == c)))
+    return out
+
+
+def _reduced_block(lin: LinearSystem, idx, rows):
+    """(M, C, K, Z) of one component, reduced by the null space Z of its constraint rows."""
+    sub = lambda A: A[idx][:, idx].toarray()  # noqa: E731
+    M, C, K = sub(lin.M_full), sub(lin.C_full), sub(lin.K_full)
+    if len(rows):
+        Zc = sla.null_space(lin.G[rows][:, idx].toarray())
+        M, C, K = (Zc.T @ A @ Zc for A in (M, C, K))
+    else:
+        Zc = None
+    return M, C, K, Zc
+
+
+def _block_eig(M, C, K, vectors: bool):
+    """Eigenvalues λ (and vectors) of λ²M + λC + K for one reduced block: symmetric
+    definite problem in ω² when C ≡ 0 and K is symmetric (exactly imaginary or real λ, no
+    round-off splitting), otherwise the companion matrix of M⁻¹C, M⁻¹K."""
+    n = M.shape[0]
+    if n == 0:
+        return np.zeros(0, complex), np.zeros((0, 0), complex)
+    scale = max(np.abs(K).max(), 1e-300)
+    if not np.any(C) and np.abs(K - K.T).max() <= 1e-13 * scale:
+        Ks, Ms = 0.5 * (K + K.T), 0.5 * (M + M.T)
+        try:
+            if vectors:
+                w2, V = sla.eigh(Ks, Ms, check_finite=False)
+            else:
+                w2, V = sla.eigh(Ks, Ms, eigvals_only=True, check_finite=False), None
+            root = np.where(w2 >= 0, 1j * np.sqrt(np.abs(w2)), np.sqrt(np.abs(w2)) + 0j)
+            lam = np.concatenate([root, -root])
+            return lam, (None if V is None else np.concatenate([V, V], axis=1))
+        except np.linalg.LinAlgError:
+            pass
+    try:
+        Lc = sla.cho_factor(0.5 * (M + M.T), check_finite=False)
+        Kr = sla.cho_solve(Lc, K, check_finite=False)
+        Cr = sla.cho_solve(Lc, C, check_finite=False)
+        return companion_eig(Kr, Cr, vectors=vectors)
+    except np.linalg.LinAlgError:  # singular mass (no rotary inertia): QZ, finite λ only
+        from flexitube.stability.quadeig import pencil_eig
+
+        return pencil_eig(M, C, K, vectors=vectors)
+
+
+def spectrum(lin: LinearSystem, *, vectors: bool = False):
+    """Every finite eigenvalue λ (1/s) of ``lin``, block by block (:func:`components`).
+
+    Returns (λ, block index of each λ, vectors): with ``vectors`` the eigenvectors as
+    (free coordinates × eigenvalues) columns x (so that x = Z y in :class:`LinearSystem`'s
+    reduced coordinates), else ``None``."""
+    lams, which, cols = [], [], []
+    n = lin.M_full.shape[0]
+    with single_threaded_blas():
+        for b, (idx, rows) in enumerate(components(lin)):
+            M, C, K, Zc = _reduced_block(lin, idx, rows)
+            lam, V = _block_eig(M, C, K, vectors)
+            ok = np.isfinite(lam)
+            lams.append(lam[ok])
+            which.append(np.full(int(ok.sum()), b))
+            if vectors:
+                V = V[:, ok]
+                X = np.zeros((n, V.shape[1]), dtype=complex)
+                X[idx] = V if Zc is None else Zc @ V
+                cols.append(X)
+    lam = np.concatenate(lams) if lams else np.zeros(0, complex)
+    block = np.concatenate(which) if which else np.zeros(0, int)
+    X = np.concatenate(cols, axis=1) if vectors and cols else None
+    return lam, block, X
 
 
 @dataclasses.dataclass
@@ -150,37 +247,52 @@ class Modes:
     shapes: np.ndarray
 
 
-def modes(lin: LinearSystem, *, max_frequency: float | None = None) -> Modes:
-    """Eigen-analysis of λ²M + λC + K (state-space pencil, SciPy); infinite/spurious
-    eigenvalues are removed, and those with |λ| > ``max_frequency`` (rad/s) if given."""
-    n = lin.M.shape[0]
-    I, O = np.eye(n), np.zeros((n, n))
-    A = np.block([[O, I], [-lin.K, -lin.C]])
-    B = np.block([[I, O], [O, lin.M]])
-    lam, V = sla.eig(A, B)
+def _keep(lam, max_frequency):
     ok = np.isfinite(lam)
     if max_frequency is not None:
         ok &= np.abs(lam) <= max_frequency
-    ok &= lam.imag >= -1e-9 * np.maximum(1.0, np.abs(lam))
-    lam, V = lam[ok], V[:n, ok]
-    order = np.argsort(np.abs(lam.imag) + 1e-12 * np.abs(lam.real))
-    return Modes(lam[order], V[:, order])
+    return ok & (lam.imag >= -1e-9 * np.maximum(1.0, np.abs(lam)))
+
+
+def modes(lin: LinearSystem, *, max_frequency: float | None = None) -> Modes:
+    """Eigen-analysis of λ²M + λC + K (:func:`spectrum`); eigenvalues with |λ| >
+    ``max_frequency`` (rad/s) are removed if given, and of each complex-conjugate pair the
+    one with Im λ ≥ 0 is kept."""
+    lam, _, X = spectrum(lin, vectors=True)
+    ok = _keep(lam, max_frequency)
+    lam, X = lam[ok], X[:, ok]
+    order = np.argsort(np.abs(lam.imag) + 1e-12 * np.abs(lam.real), kind="stable")
+    return Modes(lam[order], lin.Z.T @ X[:, order])
 
 
 def growth_rate(lin: LinearSystem, *, max_frequency: float | None = None):
-    """(max Re λ, Im λ of that mode) over the finite spectrum, 1/s and rad/s."""
-    md = modes(lin, max_frequency=max_frequency)
-    k = int(np.argmax(md.lam.real))
-    return float(md.lam.real[k]), float(abs(md.lam.imag[k]))
+    """(max Re λ, |Im λ| of that mode) over the finite spectrum, 1/s and rad/s
+    (eigenvalues only)."""
+    lam, _, _ = spectrum(lin)
+    lam = lam[_keep(lam, max_frequency)]
+    k = int(np.argmax(lam.real))
+    return float(lam.real[k]), float(abs(lam.imag[k]))
 
 
 def stiffness_margin(lin: LinearSystem) -> float:
-    """Smallest eigenvalue of the symmetric part of the reduced K (divergence when it crosses
-    zero; for conservative gyroscopic systems this is the static-instability criterion)."""
-    Ks = 0.5 * (lin.K + lin.K.T)
-    Ms = 0.5 * (lin.M + lin.M.T)
-    ev = sla.eigvalsh(Ks, Ms + 1e-300 * np.eye(len(Ms)))
-    return float(ev.min())
+    """Smallest eigenvalue of the symmetric part of the reduced K against M, 1/s² (divergence
+    when it crosses zero; for conservative gyroscopic systems this is the static-instability
+    criterion), block by block."""
+    out = np.inf
+    with single_threaded_blas():
+        for idx, rows in components(lin):
+            M, _, K, _ = _reduced_block(lin, idx, rows)
+            if M.shape[0]:
+                ev = sla.eigvalsh(0.5 * (K + K.T), 0.5 * (M + M.T), check_finite=False)
+                out = min(out, float(ev.min()))
+    return out
+
+
+def _unflat(sys: TubeSystem, x) -> Tangent:
+    """A flat (r, θ, χ) vector (see :class:`LinearSystem`) as a :class:`Tangent`."""
+    nn, N = sys.n_nodes, sys.n_elements
+    return Tangent(x[: 3 * nn].reshape(nn, 3), x[3 * nn: 3 * nn + 3 * N].reshape(N, 3),
+                   x[3 * nn + 3 * N:])
 
 
 def perturbed_state(sys: TubeSystem, eq_state: State, lin: LinearSystem, vector, lam,
@@ -227,39 +339,77 @@ class Critical:
     frequency: float
 
 
+class SteadyStates:
+    """The steady states of a family of systems ``make_system(x)`` met along a parameter
+    sweep, each found from the one at the nearest value already solved (a warm start: one
+    Newton solve, usually a single iteration) and, if that fails, by continuation from the
+    reference shape in ``steps`` steps. ``eq(x)`` returns (system, Equilibrium)."""
+
+    def __init__(self, make_system, steps: int = 1):
+        self.make_system = make_system
+        self.steps = int(steps)
+        self._solved: dict[float, object] = {}
+
+    def eq(self, x: float):
+        s = self.make_system(x)
+        if self._solved:
+            near = min(self._solved, key=lambda v: abs(v - x))
+            e = equilibrium(s, self._solved[near].state, steps=1, throw=False)
+            if not e.converged:
+                e = equilibrium(s, steps=self.steps)
+        else:
+            e = equilibrium(s, steps=self.steps)
+        self._solved[float(x)] = e
+        return s, e
+
+
+#: Tolerances of the discrete model's stability margin (1/s): an eigenvalue counts as
+#: neutral when Re λ ≤ ATOL + RTOL |λ| (round-off of a conservative block solved by the
+#: companion matrix is ~1e-12 |λ|; :func:`flexitube.stability.critical.margin`).
+ATOL, RTOL = 1e-9, 1e-10
+
+
 def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
                        xtol: float = 1e-6, max_frequency: float | None = None,
-                       equilibrium_steps: int = 1, metric: str = "growth") -> Critical | None:
-    """First value in [lo, hi] where the discrete system ``make_system(value)`` loses
-    stability, by a scan of ``n_scan`` points then Brent's method. Each evaluation solves the
-    equilibrium and linearises about it. ``metric="growth"``: max Re λ crosses 0 (flutter or
-    divergence of non-conservative systems); ``"stiffness"``: the smallest eigenvalue of the
-    symmetric stiffness crosses 0 (divergence of conservative, e.g. supported, tubes — robust
-    where the spectrum is neutral below the threshold). Returns ``None`` if stable over the
-    whole interval."""
-    from scipy.optimize import brentq
+                       equilibrium_steps: int = 1, metric: str = "growth",
+                       states: SteadyStates | None = None) -> Critical | None:
+    """First value from ``lo`` towards ``hi`` (either order) where the discrete system
+    ``make_system(value)`` loses
+    stability: ``n_scan`` equally spaced values, then the crossing located to ``xtol`` by
+    :func:`flexitube.stability.critical.stability_map` (Brent's method on the least stable
+    eigenvalue), each value's equilibrium warm-started from the nearest one solved
+    (:class:`SteadyStates`). ``metric="growth"``: some Re λ crosses 0 (flutter or divergence
+    of non-conservative systems); ``"stiffness"``: the smallest eigenvalue of the symmetric
+    stiffness crosses 0 (divergence of conservative, e.g. supported, tubes — robust where the
+    spectrum is neutral below the threshold). Returns ``None`` if stable over the whole
+    interval, ``lo`` itself if already unstable there. ``states``: a :class:`SteadyStates` of
+    the same ``make_system`` to share warm starts with earlier searches."""
+    from flexitube.stability.critical import stability_map
 
-    def growth(x):
-        s = make_system(x)
-        eq = equilibrium(s, steps=equilibrium_steps)
-        lin = linearise(s, eq.state)
+    states = SteadyStates(make_system, equilibrium_steps) if states is None else states
+    lo, hi = float(lo), float(hi)
+    # stability_map scans upwards: t ∈ [0, 1] runs from lo to hi, whichever is larger
+    width = hi - lo
+
+    def omega(t):
+        s, e = states.eq(lo + t * width)
+        lin = linearise(s, e)
         if metric == "stiffness":
-            return -stiffness_margin(lin), 0.0
-        return growth_rate(lin, max_frequency=max_frequency)
+            return np.array([1j * stiffness_margin(lin)])  # Im ω = κ_min
+        lam, _, _ = spectrum(lin)
+        ok = np.isfinite(lam)
+        if max_frequency is not None:
+            ok &= np.abs(lam) <= max_frequency
+        return -1j * lam[ok]  # e^{λt} = e^{iωt}: stable iff Im ω = −Re λ ≥ 0
 
-    xs = np.linspace(lo, hi, n_scan)
-    prev = None
-    for x in xs:
-        g, w = growth(x)
-        if prev is not None and prev[1] <= 0 < g:
-            xc = brentq(lambda v: growth(v)[0], prev[0], x, xtol=xtol)
-            if metric == "stiffness":
-                return Critical(float(xc), "divergence", 0.0)
-            _, wc = growth(xc)
-            kind = "divergence" if wc < 1e-6 else "flutter"
-            return Critical(float(xc), kind, float(wc if kind == "flutter" else 0.0))
-        prev = (x, g)
-    return None
+    if width == 0:
+        raise ValueError("critical_parameter: hi must differ from lo")
+    res = stability_map(omega, 1.0, u_min=0.0, du=1.0 / max(n_scan - 1, 1),
+                        xtol=xtol / abs(width), atol=ATOL, rtol=RTOL, refine_extrema=False,
+                        first_only=True)
+    if res.u_cr is None:
+        return None
+    return Critical(lo + float(res.u_cr) * width, res.kind, float(res.omega_cr))
 
 
 def critical_flow_speed(sys: TubeSystem, u_max: float, *, u_min: float = 0.0, **kw):

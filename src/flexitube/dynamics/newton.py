@@ -69,14 +69,17 @@ MU_STAGNATION = 0.5
 
 def _update_size(lay, dX, X):
     """(max_j |δX_j| / scale_j over the primal slots, max|δμ| / (max|μ| + floor)); the second
-    is 0 without a multiplier test (no fluid, cyclic tubes)."""
-    e = jnp.max(jnp.abs(dX) * jnp.asarray(1.0 / lay.scale))
+    is 0 without a multiplier test (no fluid, cyclic tubes). NumPy in, NumPy out."""
+    xp = np if isinstance(dX, np.ndarray) else jnp
+    e = xp.max(xp.abs(dX) * (1.0 / np.asarray(lay.scale) if xp is np
+                             else jnp.asarray(1.0 / lay.scale)))
     if lay.mu_floor is None:
-        return e, jnp.zeros_like(e)
-    free = jnp.asarray(~lay.fixed[:, 7])
-    mu = jnp.where(free, X[:, 7], 0.0)
-    dmu = jnp.where(free, dX[:, 7], 0.0)
-    m = jnp.max(jnp.abs(dmu)) / (jnp.max(jnp.abs(mu)) + lay.mu_floor)
+        return e, xp.zeros_like(e)
+    free = ~lay.fixed[:, 7]
+    mu = xp.where(free, X[:, 7], 0.0)
+    dmu = xp.where(free, dX[:, 7], 0.0)
+    floor = float(lay.mu_floor) if xp is np else lay.mu_floor
+    m = xp.max(xp.abs(dmu)) / (xp.max(xp.abs(mu)) + floor)
     return e, m
 
 
@@ -88,13 +91,14 @@ def _err_of(lay, dX, X, tol, m_prev):
     and with fluid at least m / MU_RTOL × tol, so that ``error ≤ tol`` means both tests;
     when m has stagnated (≥ MU_STAGNATION × ``m_prev``) below MU_RTOL_FLOOR it is at the
     round-off floor of the solve and only the primal test applies. Non-finite → inf."""
+    xp = np if isinstance(dX, np.ndarray) else jnp
     ep, m = _update_size(lay, dX, X)
     e = ep
     if lay.mu_floor is not None:
         floor = (m <= MU_RTOL_FLOOR) & (m >= MU_STAGNATION * m_prev)
-        e = jnp.maximum(e, jnp.where(floor, 0.0, m / MU_RTOL * tol))
-    finite = jnp.isfinite(e) & jnp.isfinite(m)
-    return jnp.where(finite, e, jnp.inf), jnp.where(finite, ep, jnp.inf), m
+        e = xp.maximum(e, xp.where(floor, 0.0, m / MU_RTOL * tol))
+    finite = xp.isfinite(e) & xp.isfinite(m)
+    return xp.where(finite, e, xp.inf), xp.where(finite, ep, xp.inf), m
 
 
 def newton(F, X0, lay: Layout, cyclic: bool, *, tol: float, max_iter: int, refresh: int = 0):

@@ -77,7 +77,9 @@ _momentum = jax.jit(dd.momentum)
 _geometric_volumes = jax.jit(dd.geometric_volumes)
 
 
-def _consistent_config(sys, r, q):
+def consistent_config(sys: TubeSystem, r, q) -> Config:
+    """The configuration with nodes ``r`` (m) and frames ``q``, labels 0 and reference volumes
+    V_ref = A|Γ|Δs (so the fluid constraint holds exactly)."""
     cfg = Config(jnp.asarray(r, dtype=float), jnp.asarray(q, dtype=float),
                  jnp.zeros(sys.n_nodes), jnp.zeros(sys.n_elements))
     if sys.has_fluid:
@@ -168,7 +170,7 @@ def initial_state(sys: TubeSystem, *, position=None, quaternion=None, velocity=N
     if flow_speed is not None and not sys.cyclic:
         raise ParameterError("flow_speed", "only for periodic/ring tubes (open tubes use "
                              "the system's inflow)", flow_speed)
-    cfg = _consistent_config(sys, r, q)
+    cfg = consistent_config(sys, r, q)
     vr = jnp.zeros_like(r) if velocity is None else jnp.asarray(velocity, dtype=float)
     vw = jnp.zeros((sys.n_elements, 3)) if angular_velocity is None else jnp.asarray(
         angular_velocity, dtype=float)

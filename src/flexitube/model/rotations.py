@@ -78,12 +78,21 @@ def _hamilton_tensor():
 _HAMILTON = _hamilton_tensor()
 
 
+def _xp(*arrays):
+    """NumPy for NumPy inputs (no JAX dispatch: the analyses' Newton updates run in NumPy),
+    jax.numpy otherwise."""
+    import numpy as np
+
+    return np if all(isinstance(a, np.ndarray) for a in arrays) else jnp
+
+
 def quat_mul(p, q):
     """Hamilton product p ⊗ q (rotation q followed by p in the body-to-spatial sense).
 
     Written as one contraction with the structure constants (few XLA ops → fast compiles).
+    NumPy in, NumPy out.
     """
-    return jnp.einsum("...i,...j,ijk->...k", p, q, _HAMILTON)
+    return _xp(p, q).einsum("...i,...j,ijk->...k", p, q, _HAMILTON)
 
 
 def quat_conj(q):
@@ -136,16 +145,17 @@ def half_angle_cos_sinc(theta2):
 def quat_exp(phi):
     """Unit quaternion of the rotation vector ``phi`` (rad): exp(hat(phi)) as a quaternion.
 
-    Exact on the group (|q| = 1 to round-off), smooth at phi = 0.
+    Exact on the group (|q| = 1 to round-off), smooth at phi = 0. NumPy in, NumPy out.
     """
-    theta2 = jnp.sum(phi * phi, axis=-1)
+    xp = _xp(phi)
+    theta2 = xp.sum(phi * phi, axis=-1)
     small = theta2 < 1e-8
-    t2 = jnp.where(small, 1.0, theta2)
-    t = jnp.sqrt(t2)
+    t2 = xp.where(small, 1.0, theta2)
+    t = xp.sqrt(t2)
     # sin(t/2)/t and cos(t/2), series below 1e-4 rad
-    s = jnp.where(small, 0.5 - theta2 / 48.0 + theta2**2 / 3840.0, jnp.sin(0.5 * t) / t)
-    c = jnp.where(small, 1.0 - theta2 / 8.0 + theta2**2 / 384.0, jnp.cos(0.5 * t))
-    return jnp.concatenate([c[..., None], s[..., None] * phi], axis=-1)
+    s = xp.where(small, 0.5 - theta2 / 48.0 + theta2**2 / 3840.0, xp.sin(0.5 * t) / t)
+    c = xp.where(small, 1.0 - theta2 / 8.0 + theta2**2 / 384.0, xp.cos(0.5 * t))
+    return xp.concatenate([c[..., None], s[..., None] * phi], axis=-1)
 
 
 def quat_log(q):

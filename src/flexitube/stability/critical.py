@@ -258,6 +258,37 @@ def _stability_map(spectrum, u_max, *, u_min, du, atol, rtol, xtol, refine_extre
             us = sorted(set(us) | set(extra))
             gs = [g(u) for u in us]
 
+    tracked: dict[float, complex] = {}
+
+    def follow(u: float, near: float) -> float:
+        """Im ω of the eigenvalue at u nearest to the one followed at ``near``."""
+        om = spec(u)
+        target = tracked[near]
+        k = int(np.argmin(np.abs(om - target)))
+        tracked[float(u)] = complex(om[k])
+        return float(om[k].imag)
+
+    def tracked_root(a: float, b: float, loses: bool):
+        """The crossing in [a, b] located on the critical mode alone: the least stable
+        eigenvalue at the unstable end, followed by continuity (its Im ω is smooth, where the
+        minimum over all modes has a kink wherever an exactly neutral mode is tied with
+        it). ``None`` if it does not change sign in [a, b]."""
+        unstable = b if loses else a
+        om = spec(unstable)
+        if om.size == 0:
+            return None
+        tracked.clear()
+        tracked[float(unstable)] = complex(om[int(np.argmin(om.imag))])
+
+        def f(u):
+            near = min(tracked, key=lambda v: abs(v - u))
+            return follow(u, near)
+
+        fa, fb = f(a), f(b)
+        if not (np.sign(fa) * np.sign(fb) < 0):
+            return None
+        return brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps)
+
     crossings: list[Crossing] = []
     for k in range(len(us) - 1):
         a, b = us[k], us[k + 1]
@@ -265,23 +296,38 @@ def _stability_map(spectrum, u_max, *, u_min, du, atol, rtol, xtol, refine_extre
         if (ga >= 0) == (gb >= 0):
             continue
         loses = ga >= 0
-        # A mode that crosses Im ω = 0 transversally is located at Im ω = 0 exactly (g0);
-        # the tolerance only decides stability, and locates the onset from an exactly
-        # neutral state (coalescence, divergence from neutral modes), where g0 has no sign
-        # change on the stable side.
         stable_side, other = (a, b) if loses else (b, a)
-        f = g0 if g0(stable_side) > 0 and g0(other) < 0 else g
-        fa, fb = f(a), f(b)
-        if fa == 0 or fb == 0:
-            root = a if fa == 0 else b
-        else:
-            root = brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps)
-        # the crossing mode: just on the unstable side of the root
+        root = None
+        if g0(stable_side) <= 0:
+            # exactly neutral modes on the stable side: follow the critical mode itself, and
+            # keep its root if the tolerated margin confirms the change of stability there
+            root = tracked_root(a, b, loses)
+            if root is not None:
+                d = 4 * xtol + 4 * np.finfo(float).eps * abs(root)
+                lo_s, hi_s = (root - d, root + d) if loses else (root + d, root - d)
+                if not (a <= min(lo_s, hi_s) and max(lo_s, hi_s) <= b
+                        and g(lo_s) >= 0 > g(hi_s)):
+                    root = None
+        if root is None:
+            # A mode that crosses Im ω = 0 transversally is located at Im ω = 0 exactly (g0);
+            # the tolerance only decides stability, and locates the onset from an exactly
+            # neutral state (coalescence, divergence from neutral modes), where g0 has no
+            # sign change on the stable side.
+            f = g0 if g0(stable_side) > 0 and g0(other) < 0 else g
+            fa, fb = f(a), f(b)
+            if fa == 0 or fb == 0:
+                root = a if fa == 0 else b
+            else:
+                root = brentq(f, a, b, xtol=xtol, rtol=4 * np.finfo(float).eps)
+        # the crossing mode: the least stable one just on the unstable side of the root
         side = b if loses else a
-        probe = root + (1 if loses else -1) * min(1e-7 * max(1.0, abs(root)),
-                                                  0.5 * abs(side - root))
-        w = _critical_mode(spec(root), atol, rtol)
+        probe = root + (1 if loses else -1) * min(
+            max(1e-7 * max(1.0, abs(root)), 2 * xtol), 0.5 * abs(side - root))
         w_probe = _critical_mode(spec(probe), atol, rtol)
+        if g(probe) < 0:
+            w = _critical_mode(spec(probe), 0.0, 0.0)
+        else:
+            w = _critical_mode(spec(root), atol, rtol)
         kind = "divergence" if _kind(w) == "divergence" or _kind(w_probe) == "divergence" \
             or _static_mode_among_unstable(spec(probe), atol, rtol) else "flutter"
         if kind == "divergence":
