@@ -121,7 +121,8 @@ def _rotation_between(a, b):
 
 
 def _inflow(case: Case):
-    from flexitube._jax import jnp
+    """The case's :class:`~flexitube.dynamics.system.Inflow`: constant, ramp, or a table
+    (times and values as data, so cases differing only in numbers share compiled code)."""
     from flexitube.dynamics.system import Inflow
 
     f = case.fluid
@@ -134,21 +135,13 @@ def _inflow(case: Case):
                     else Inflow.constant_speed(value))
         if quantity == "speed":
             return Inflow.ramp(value, ramp)
-        table_t, table_v = np.array([0.0]), np.array([value])
-    else:
-        table_t = np.array([row[0] for row in value])
-        table_v = np.array([row[1] for row in value])
-    tt, vv = tuple(table_t.tolist()), tuple(table_v.tolist())
-
-    def inflow(t, tt=tt, vv=vv, ramp=ramp):
-        u = jnp.interp(t, jnp.asarray(tt), jnp.asarray(vv))
-        return u * (jnp.clip(t / ramp, 0.0, 1.0) if ramp > 0 else 1.0)
-
-    return Inflow.from_function(inflow, quantity)
+        return Inflow.table([0.0], [value], quantity=quantity, ramp_time=ramp)
+    return Inflow.table([row[0] for row in value], [row[1] for row in value],
+                        quantity=quantity, ramp_time=ramp)
 
 
 def _point_loads(case: Case, place: Placement, n_elements: int):
-    from flexitube._jax import jnp
+    """Point forces and moments in the simulator's frame; their time windows are data."""
     from flexitube.dynamics.system import point_force, point_moment
 
     L = case.tube.length
@@ -159,21 +152,11 @@ def _point_loads(case: Case, place: Placement, n_elements: int):
         element = min(int(s / L * n_elements), n_elements - 1)
         if case.boundary.topology != "open":
             node %= n_elements
-        t0, t1, tr = p.start, p.stop, p.ramp_time
-
-        def factor(t, t0=t0, t1=t1, tr=tr):
-            rise = jnp.clip((t - t0) / tr, 0.0, 1.0) if tr > 0 else (t >= t0) * 1.0
-            return rise * (t < t1)
-
+        window = {"start": p.start, "stop": p.stop, "ramp_time": p.ramp_time}
         # both entries even when zero: systems that differ only in a load's value then share
         # their compiled code (critical-value searches vary it)
-        for vec, make, index in ((p.force, point_force, node), (p.moment, point_moment, element)):
-            v = tuple(place.to_sim(vec).tolist())
-            if t0 == 0 and tr == 0 and math.isinf(t1):
-                loads.append(make(index, v))
-            else:
-                loads.append(make(index, function=lambda t, v=v, f=factor:
-                                  f(t) * jnp.asarray(v)))
+        loads.append(point_force(node, tuple(place.to_sim(p.force).tolist()), **window))
+        loads.append(point_moment(element, tuple(place.to_sim(p.moment).tolist()), **window))
     return tuple(loads)
 
 
@@ -400,14 +383,11 @@ def engine(case: Case) -> Engine:
               "s_joint": s_node if sys.cyclic else s_node[1:-1],
               "reference_position": ref}
 
-    # Every chunk of the same size reuses one compiled loop; a shorter last chunk would be
-    # compiled anew (as long as the whole run on a small grid). So the run is extended to a
-    # whole number of chunks and the few frames past run.duration are not saved.
+    # The chunk size is static (one compile per structure): every run, whatever its length,
+    # uses output.chunk; the frames of the last chunk past the run's end are never computed.
     t_end = case.run.duration
-    n_frames = int(round(t_end / dt)) // save_every + 1
-    chunk = min(case.output.chunk, n_frames)
-    n_padded = -(-n_frames // chunk) * chunk
-    t1 = (n_padded - 1) * save_every * dt
+    chunk = case.output.chunk
+    t1 = t_end
 
     def run(callback):
         def convert(frames):

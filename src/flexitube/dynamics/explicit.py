@@ -228,30 +228,34 @@ class ExplicitVerlet:
     def stable_time_step(sys: TubeSystem, state: State, iterations: int = 60) -> float:
         """Largest stable step 2/ω_max (s), ω_max² the largest eigenvalue of M⁻¹K at
         ``state`` (power iteration on Hessian–vector products of the discrete potential)."""
-        m, J = _masses(sys)
         cfg = state.config
-        lay = make_layout(sys)
-        free_r = jnp.asarray(~lay.fixed[: sys.n_nodes, 0:3])
-
-        def grad_u(e):
-            return dd.grad_config(lambda c: dd.potential_energy(sys, c), dd.retract(cfg, e))
-
-        @jax.jit
-        def power_it(v0):
-            def body(v, _):
-                v = Tangent(jnp.where(free_r, v.r, 0.0), v.w, v.chi)
-                Kv = jax.jvp(grad_u, (dd.zeros_like_tangent(cfg),), (v,))[1]
-                w = Tangent(jnp.where(free_r, Kv.r / m[:, None], 0.0), Kv.w / J, 0 * Kv.chi)
-                nrm = jnp.sqrt(jnp.sum(w.r**2 * m[:, None]) + jnp.sum(w.w**2 * J))
-                return w.scale(1.0 / nrm), nrm
-
-            v, norms = jax.lax.scan(body, v0, None, length=iterations)
-            return norms[-1]
-
         key = jax.random.PRNGKey(0)
         k1, k2 = jax.random.split(key)
         v0 = Tangent(jax.random.normal(k1, cfg.r.shape), jax.random.normal(k2, (sys.n_elements,
                                                                                 3)),
                      jnp.zeros_like(cfg.chi))
-        w2 = float(power_it(v0))
+        w2 = float(_largest_frequency_sq(sys, cfg, v0, iterations))
         return 2.0 / w2**0.5
+
+
+@partial(jax.jit, static_argnums=(3,))
+def _largest_frequency_sq(sys: TubeSystem, cfg, v0, iterations: int):
+    """ω_max² (1/s²) of M⁻¹K at ``cfg`` by ``iterations`` power iterations from ``v0``
+    (Hessian–vector products of the discrete potential; lumped masses, supports fixed)."""
+    m, J = _masses(sys)
+    lay = make_layout(sys)
+    free_r = jnp.asarray(~lay.fixed[: sys.n_nodes, 0:3])
+
+    def grad_u(e):
+        return dd.grad_config(lambda c: dd.potential_energy(sys, c), dd.retract(cfg, e))
+
+    def body(v, _):
+        v = Tangent(jnp.where(free_r, v.r, 0.0), v.w, v.chi)
+        Kv = jax.jvp(grad_u, (dd.zeros_like_tangent(cfg),), (v,))[1]
+        w = Tangent(jnp.where(free_r, Kv.r / m[:, None], 0.0), Kv.w / J, 0 * Kv.chi)
+        nrm = jnp.sqrt(jnp.sum(w.r**2 * m[:, None]) + jnp.sum(w.w**2 * J))
+        return w.scale(1.0 / nrm), nrm
+
+    _, norms = jax.lax.scan(body, v0, None, length=iterations)
+    return norms[-1]
+

@@ -17,6 +17,7 @@ import jax
 import numpy as np
 
 from flexitube._jax import jnp
+from flexitube._static import StaticFunction
 from flexitube.errors import ParameterError
 from flexitube.model.cross_section import ConstantArea, CustomArea, ExponentialArea, StrainArea
 from flexitube.model.tube import Tube
@@ -75,26 +76,42 @@ def _end(x, name):
     raise ParameterError(name, f"must be an End or one of {sorted(table)}", x)
 
 
+def _static(function):
+    return None if function is None else StaticFunction(function)
+
+
 # ------------------------------------------------------------------------------- inflow
 
+_NO_TABLE = (0.0,)
 
-@partial(jax.tree_util.register_dataclass, data_fields=["value", "ramp_time"],
+
+@partial(jax.tree_util.register_dataclass,
+         data_fields=["value", "ramp_time", "times", "values"],
          meta_fields=["kind", "quantity", "function"])
 @dataclasses.dataclass(frozen=True)
 class Inflow:
-    """Prescribed inflow at s = 0 (model.md §2.8 item 3).
+    """Prescribed inflow at s = 0 (docs/theory/discretisation.md §4).
 
     ``quantity`` is ``"speed"`` (m/s, flux = A0·U) or ``"flux"`` (m³/s). ``kind``:
-    ``"constant"`` (value), ``"ramp"`` (linear from 0 to value over ``ramp_time`` s, then
-    constant) or ``"function"`` (``function(t)`` written with jax.numpy, static).
-    Build with :meth:`constant_speed`, :meth:`constant_flux`, :meth:`ramp`, :meth:`from_function`.
+
+    * ``"constant"``: ``value``;
+    * ``"ramp"``: linear from 0 to ``value`` over ``ramp_time`` s, then constant;
+    * ``"table"``: piecewise linear through (``times`` s, ``values``), constant beyond the
+      table, multiplied by the ramp min(t/``ramp_time``, 1) when ``ramp_time`` > 0;
+    * ``"function"``: ``function(t)`` written with jax.numpy (a :class:`StaticFunction`).
+
+    Every number, the table included, is a data leaf: changing it reuses the compiled code
+    (only the table's length is structure). Build with :meth:`constant_speed`,
+    :meth:`constant_flux`, :meth:`ramp`, :meth:`table`, :meth:`from_function`.
     """
 
     value: float = 0.0
     ramp_time: float = 1.0
+    times: jax.Array | tuple = _NO_TABLE
+    values: jax.Array | tuple = _NO_TABLE
     kind: str = "constant"
     quantity: str = "speed"
-    function: Callable | None = None
+    function: StaticFunction | None = None
 
     @classmethod
     def constant_speed(cls, speed: float) -> Inflow:
@@ -112,18 +129,41 @@ class Inflow:
                    quantity="speed")
 
     @classmethod
+    def table(cls, times, values, *, quantity: str = "speed",
+              ramp_time: float = 0.0) -> Inflow:
+        """Piecewise-linear inflow through the points (``times`` s, increasing;
+        ``values`` m/s or m³/s), times a ramp over ``ramp_time`` s (0: none)."""
+        if quantity not in ("speed", "flux"):
+            raise ParameterError("quantity", "must be 'speed' or 'flux'", quantity)
+        t = np.asarray(times, dtype=float).ravel()
+        v = np.asarray(values, dtype=float).ravel()
+        if t.size == 0 or t.shape != v.shape:
+            raise ParameterError("values", "must have one value per time", values)
+        if np.any(np.diff(t) <= 0):
+            raise ParameterError("times", "must be strictly increasing", times)
+        if not ramp_time >= 0:
+            raise ParameterError("ramp_time", "must be >= 0 s", ramp_time)
+        return cls(value=float(v[-1]), ramp_time=float(ramp_time), times=jnp.asarray(t),
+                   values=jnp.asarray(v), kind="table", quantity=quantity)
+
+    @classmethod
     def from_function(cls, function: Callable, quantity: str = "speed") -> Inflow:
         if quantity not in ("speed", "flux"):
             raise ParameterError("quantity", "must be 'speed' or 'flux'", quantity)
         if not callable(function):
             raise ParameterError("function", "must be callable f(t)", function)
-        return cls(kind="function", quantity=quantity, function=function)
+        return cls(kind="function", quantity=quantity, function=StaticFunction(function))
 
     def _raw(self, t):
         if self.kind == "constant":
             return self.value + 0.0 * t
         if self.kind == "ramp":
             return self.value * jnp.clip(t / self.ramp_time, 0.0, 1.0)
+        if self.kind == "table":
+            u = jnp.interp(t, jnp.asarray(self.times), jnp.asarray(self.values))
+            ramp = jnp.asarray(self.ramp_time)
+            rise = jnp.clip(t / jnp.where(ramp > 0, ramp, 1.0), 0.0, 1.0)
+            return u * jnp.where(ramp > 0, rise, 1.0)
         return jnp.asarray(self.function(t), dtype=float)
 
     def flux(self, t, A0):
@@ -142,42 +182,67 @@ class Inflow:
 # ------------------------------------------------------------------------------- loads
 
 
-@partial(jax.tree_util.register_dataclass, data_fields=["value"],
+@partial(jax.tree_util.register_dataclass,
+         data_fields=["value", "start", "stop", "ramp_time"],
          meta_fields=["index", "kind", "function"])
 @dataclasses.dataclass(frozen=True)
 class PointLoad:
     """Dead point force (N, on node ``index``) or moment (N m, on element ``index``).
 
-    Spatial-frame vector ``value`` or ``function(t) -> (3,)`` (jax.numpy, static).
-    Negative indices count from the end (−1: the tip). Build with :func:`point_force`,
-    :func:`point_moment`.
+    Spatial-frame vector ``value`` switched on at ``start`` s (raised linearly over
+    ``ramp_time`` s, 0: a step) and off at ``stop`` s (default: always on), or
+    ``function(t) -> (3,)`` (jax.numpy, a :class:`StaticFunction`). The vector and the
+    times are data (changing them reuses the compiled code). Negative indices count from the
+    end (−1: the tip). Build with :func:`point_force`, :func:`point_moment`.
     """
 
     value: jax.Array
     index: int
     kind: str  # "force" | "moment"
-    function: Callable | None = None
+    function: StaticFunction | None = None
+    start: float = 0.0
+    stop: float = math.inf
+    ramp_time: float = 0.0
+
+    def window(self, t):
+        """The on/off factor of the load at time t (s): 0 before ``start`` and from
+        ``stop`` on, rising linearly over ``ramp_time`` (a step when it is 0)."""
+        start, ramp = jnp.asarray(self.start), jnp.asarray(self.ramp_time)
+        rise = jnp.clip((t - start) / jnp.where(ramp > 0, ramp, 1.0), 0.0, 1.0)
+        on = jnp.where(ramp > 0, rise, (t >= start) * 1.0)
+        return on * (t < self.stop)
 
     def at(self, t):
         if self.function is not None:
             return jnp.asarray(self.function(t), dtype=float)
-        return self.value
+        return self.window(t) * self.value
 
 
-def point_force(index: int, force=None, function: Callable | None = None) -> PointLoad:
-    """Dead force (N, spatial frame) on node ``index``, constant or ``function(t)``."""
-    v = jnp.zeros(3) if force is None else jnp.asarray(force, dtype=float)
+def _load(index, vec, function, kind, start, stop, ramp_time):
+    v = jnp.zeros(3) if vec is None else jnp.asarray(vec, dtype=float)
+    unit = "N" if kind == "force" else "N m"
     if v.shape != (3,):
-        raise ParameterError("force", "must have 3 components (N)", force)
-    return PointLoad(value=v, index=int(index), kind="force", function=function)
+        raise ParameterError(kind, f"must have 3 components ({unit})", vec)
+    if not (float(ramp_time) >= 0 and float(stop) > float(start)):
+        raise ParameterError("stop", "must exceed start, with ramp_time >= 0 s", stop)
+    return PointLoad(value=v, index=int(index), kind=kind, function=_static(function),
+                     start=float(start), stop=float(stop), ramp_time=float(ramp_time))
 
 
-def point_moment(index: int, moment=None, function: Callable | None = None) -> PointLoad:
-    """Dead moment (N m, spatial frame) on element ``index``, constant or ``function(t)``."""
-    v = jnp.zeros(3) if moment is None else jnp.asarray(moment, dtype=float)
-    if v.shape != (3,):
-        raise ParameterError("moment", "must have 3 components (N m)", moment)
-    return PointLoad(value=v, index=int(index), kind="moment", function=function)
+def point_force(index: int, force=None, function: Callable | None = None, *,
+                start: float = 0.0, stop: float = math.inf,
+                ramp_time: float = 0.0) -> PointLoad:
+    """Dead force (N, spatial frame) on node ``index``: constant ``force`` on from ``start``
+    to ``stop`` s (raised over ``ramp_time`` s), or ``function(t)``."""
+    return _load(index, force, function, "force", start, stop, ramp_time)
+
+
+def point_moment(index: int, moment=None, function: Callable | None = None, *,
+                 start: float = 0.0, stop: float = math.inf,
+                 ramp_time: float = 0.0) -> PointLoad:
+    """Dead moment (N m, spatial frame) on element ``index``: constant ``moment`` on from
+    ``start`` to ``stop`` s (raised over ``ramp_time`` s), or ``function(t)``."""
+    return _load(index, moment, function, "moment", start, stop, ramp_time)
 
 
 # ------------------------------------------------------------------------------- system
@@ -271,15 +336,53 @@ class TubeSystem:
         return (np.arange(self.n_elements) + 0.5) * float(self.length) / self.n_elements
 
     def replace(self, **changes) -> TubeSystem:
-        """Copy with fields changed (values only; structure changes need tube_system). A new
-        ``tube`` also updates the derived ``axisymmetric`` flag (its rotary inertia)."""
-        if "tube" in changes:
-            changes.setdefault("axisymmetric", _axisymmetric(changes["tube"]))
-        return dataclasses.replace(self, **changes)
+        """Copy with fields changed. The flags that follow from values (which terms exist:
+        fluid, a curvature-dependent area, Kelvin–Voigt damping, non-conservative forces, an
+        axisymmetric section) are derived again from the new values, so that a value that
+        switches a term on or off changes the structure (and compiles anew) instead of being
+        ignored. Values that are traced (inside ``jit``, ``vmap`` or ``grad``) keep the
+        structure of this system."""
+        new = dataclasses.replace(self, **changes)
+        return dataclasses.replace(new, **_derived_flags(new, fallback=self))
 
     def with_flow_speed(self, speed: float) -> TubeSystem:
         """Copy with a constant inflow speed (m/s), keeping the structure."""
         return dataclasses.replace(self, inflow=Inflow.constant_speed(speed))
+
+
+def _derived_flags(sys: TubeSystem, fallback: TubeSystem | None = None) -> dict:
+    """The structure flags that follow from the values of ``sys``; those that cannot be
+    decided (traced values) are taken from ``fallback``."""
+    def concrete(*xs):
+        try:
+            return [float(np.asarray(x)) for x in xs]
+        except (jax.errors.TracerArrayConversionError, jax.errors.ConcretizationTypeError,
+                TypeError):
+            return None
+
+    out = {}
+    tube = sys.tube
+    fl = concrete(tube.fluid_density, tube.area_law.A0)
+    if fl is not None:
+        out["has_fluid"] = fl[0] > 0 and fl[1] > 0
+        try:
+            out["area_uses_curvature"] = out["has_fluid"] and _uses_curvature(tube.area_law)
+        except (jax.errors.TracerArrayConversionError, jax.errors.ConcretizationTypeError):
+            pass
+    kv = concrete(sys.kv_bending, sys.kv_shear, sys.drag, sys.drag_rotational)
+    if kv is not None:
+        out["has_kv"] = kv[0] > 0 or kv[1] > 0
+        out["nonconservative"] = any(v > 0 for v in kv) or len(sys.loads) > 0 \
+            or sys.inflow is not None
+    if fallback is not None:
+        try:
+            out["axisymmetric"] = _axisymmetric(tube)
+        except (jax.errors.TracerArrayConversionError, jax.errors.ConcretizationTypeError):
+            pass
+        for k in ("has_fluid", "area_uses_curvature", "has_kv", "nonconservative",
+                  "axisymmetric"):
+            out.setdefault(k, getattr(fallback, k))
+    return out
 
 
 def _axisymmetric(tube: Tube) -> bool:

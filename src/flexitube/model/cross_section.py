@@ -117,13 +117,20 @@ class ExponentialArea:
 class CustomArea:
     """A user law ``function(dOmega, Gamma, A0) -> area`` written with jax.numpy.
 
-    Parameters: ``A0`` undeformed area (m²) and ``function`` (a hashable callable, treated
-    as static by ``jax.jit``). The function must return A0 in the undeformed state
-    (dOmega = 0, Gamma = E1); :func:`check_area_law` verifies this.
+    Parameters: ``A0`` undeformed area (m²) and ``function``, static for ``jax.jit`` and
+    compared by its code and constants (:class:`flexitube._static.StaticFunction`: the same
+    law loaded twice reuses the compiled code). The function must return A0 in the
+    undeformed state (dOmega = 0, Gamma = E1); :func:`check_area_law` verifies this.
     """
 
     A0: float
     function: Callable
+
+    def __post_init__(self):
+        from flexitube._static import StaticFunction
+
+        if not isinstance(self.function, StaticFunction):
+            object.__setattr__(self, "function", StaticFunction(self.function))
 
     def __call__(self, dOmega, Gamma):
         return self.function(dOmega, Gamma, self.A0)
