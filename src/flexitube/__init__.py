@@ -10,21 +10,20 @@ The public entry points for notebooks (heavier ones are imported on first use):
   waves), :mod:`flexitube.viz` (plots and animations).
 """
 
-from flexitube import _jax  # noqa: F401  (enables float64 before anything else)
-from flexitube.model import (
-    ConstantArea,
-    CustomArea,
-    ExponentialArea,
-    StrainArea,
-    Tube,
-)
-
 __version__ = "0.1.0"
 
+# Everything is imported on first use: the command line's light commands (help, check, plot,
+# the classical stability) never import JAX. Every module that uses JAX imports it through
+# flexitube._jax, which switches float64 on first.
 _LAZY = {
     "Case": ("flexitube.case", "Case"),
     "simulate": ("flexitube.case", "simulate"),
     "load": ("flexitube.io", "load"),
+    "Tube": ("flexitube.model", "Tube"),
+    "ConstantArea": ("flexitube.model", "ConstantArea"),
+    "CustomArea": ("flexitube.model", "CustomArea"),
+    "ExponentialArea": ("flexitube.model", "ExponentialArea"),
+    "StrainArea": ("flexitube.model", "StrainArea"),
 }
 
 __all__ = [
@@ -51,3 +50,8 @@ def __getattr__(name: str):
         globals()[name] = value
         return value
     raise AttributeError(f"module 'flexitube' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))
+

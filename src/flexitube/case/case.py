@@ -26,6 +26,7 @@ from pydantic import PrivateAttr
 
 from flexitube.case.schema import SECTIONS, CaseModel, ConsistencyError, Section
 from flexitube.errors import ParameterError
+from flexitube.sections import hollow_circle
 
 # ---------------------------------------------------------------------------------------------
 # Turning pydantic errors into one-line messages
@@ -453,11 +454,22 @@ class Case(CaseModel):
         * ``gamma`` = (M+m) |g| L³/EI (–), ``time_scale`` = L² √((M+m)/EI) (s),
         * ``EI`` (N m², the smaller bending stiffness), ``M``, ``m`` (kg/m).
         """
-        tube = self.tube_model()
-        EI = float(min(tube.bending_stiffness[1], tube.bending_stiffness[2]))
-        M = float(tube.fluid_mass_per_length)
-        m = float(tube.mass_per_length)
-        L = self.tube.length
+        t = self.tube
+        if t.section == "hollow_circular":
+            try:
+                sec = hollow_circle(inner_radius=t.inner_radius, outer_radius=t.outer_radius,
+                                    youngs_modulus=t.youngs_modulus,
+                                    wall_density=t.wall_density, shear_modulus=t.shear_modulus,
+                                    poisson_ratio=t.poisson_ratio,
+                                    shear_coefficient=t.shear_coefficient)
+            except ValueError as exc:
+                name, _, rest = str(exc).partition(": ")
+                raise ParameterError(f"tube.{name}", rest or str(exc)) from None
+            EI, m = sec.EI, sec.mass_per_length
+        else:
+            EI, m = float(min(t.bending_stiffness[1:])), float(t.mass_per_length)
+        M = self.fluid.density * t.area0()
+        L = t.length
         U = self.fluid.inflow_value()
         if self.fluid.flux is not None:
             A0 = self.tube.area0()

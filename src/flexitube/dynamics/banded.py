@@ -35,7 +35,7 @@ def colour_classes(n_blocks: int) -> np.ndarray:
     return cls
 
 
-def jacobian_blocks(fun, X, cyclic: bool, *, has_aux: bool = False):
+def jacobian_blocks(fun, X, cyclic: bool, *, has_aux: bool = False, affine: bool = False):
     """Blocks (lower, diag, upper) of the Jacobian of ``fun`` at ``X`` (shape (n, B)).
 
     ``fun`` maps (n, B) → (n, B) and row block k may depend only on blocks k−1, k, k+1
@@ -46,6 +46,9 @@ def jacobian_blocks(fun, X, cyclic: bool, *, has_aux: bool = False):
     With ``has_aux`` ``fun`` returns (value, aux) and the result is
     ((lower, diag, upper), value, aux): the residual comes with its Jacobian, so a Newton
     iteration that refreshes the Jacobian holds one copy of the residual, not two.
+    ``affine=True`` (``fun`` affine in X, e.g. the momentum map v ↦ M(q)v): the products are
+    fun(X + seed) − fun(X), exact for an affine map and without the forward-mode derivative
+    of ``fun`` (a smaller program to compile when ``fun`` is itself a gradient).
     """
     n, B = X.shape
     cls = colour_classes(n)
@@ -53,11 +56,16 @@ def jacobian_blocks(fun, X, cyclic: bool, *, has_aux: bool = False):
     colour = cls[:, None] * B + np.arange(B)[None, :]  # (n, B)
     seeds = (colour[None, :, :] == np.arange(ncls * B)[:, None, None]).astype(float)
     seeds = jnp.asarray(seeds)
-    if has_aux:
+    if affine:
+        value = (lambda Z: fun(Z)[0]) if has_aux else fun
+        val, aux = fun(X) if has_aux else (value(X), None)
+        Y = jax.vmap(lambda sd: value(X + sd))(seeds) - val[None]
+    elif has_aux:
         val, lin, aux = jax.linearize(fun, X, has_aux=True)
+        Y = jax.vmap(lin)(seeds)  # (ncol, n, B)
     else:
         _, lin = jax.linearize(fun, X)
-    Y = jax.vmap(lin)(seeds)  # (ncol, n, B)
+        Y = jax.vmap(lin)(seeds)
     k = np.arange(n)
 
     def gather(kcol):

@@ -70,7 +70,7 @@ def equations(sys: TubeSystem, cfg: Config, flux, t, Z):
     out = jax.grad(lagr)(Z)
     if sys.nonconservative:
         cfg_y, vel, _, th = _chart(sys, lay, cfg, flux, Z)
-        rates = dd.strain_rates(sys, cfg_y, vel)
+        rates = dd.strain_rates(sys, cfg_y, vel) if sys.has_kv else None
         f = dd.nonconservative_force(sys, cfg_y, vel, t, rates)
         fw = jnp.einsum("eji,ej->ei", dexp_so3(th), f.w)  # T(θ)ᵀ τ
         zmu = jnp.zeros(sys.n_elements)

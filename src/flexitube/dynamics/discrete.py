@@ -261,7 +261,8 @@ def nonconservative_parts(sys: TubeSystem, cfg: Config, vel: Tangent, t, strain_
     ``"loads"`` (dead point loads), ``"outlet"`` and ``"inlet"`` (the open-system virtual work
     of Benjamin 1961 / McIver 1973; model.md §2.8, discretisation.md §4).
 
-    ``strain_rate`` = (Γ̇ (N,3), Ω̇ (n_nodes,3)). Rotational entries are body-frame torques.
+    ``strain_rate`` = (Γ̇ (N,3), Ω̇ (n_nodes,3)), only used with Kelvin–Voigt damping
+    (``None`` otherwise). Rotational entries are body-frame torques.
     """
     tube = sys.tube
     ds = sys.ds

@@ -148,7 +148,7 @@ class ExplicitVerlet:
         if sys.nonconservative:
             m, J = _masses(sys)
             vel = Tangent(p.r / m[:, None], p.w / J, p.chi)
-            rates = dd.strain_rates(sys, cfg, vel)
+            rates = dd.strain_rates(sys, cfg, vel) if sys.has_kv else None
             parts = dd.nonconservative_parts(sys, cfg, vel, tm, rates)
             for fp in parts.values():
                 f = f + fp

@@ -51,19 +51,22 @@ def discrete_lagrangian(sys: TubeSystem, cfg0: Config, cfg1: Config, dt):
     return dt * dd.lagrangian(sys, cm, vel)
 
 
-def step_work(sys, cfg0, cfg1, t0, dt):
-    """Work (J) done over a step by each kind of non-conservative force (midpoint rule)."""
-    cm, vel = midpoint(cfg0, cfg1, dt)
-    rates = dd.strain_rates_between(sys, cfg0, cfg1, dt)
-    parts = dd.nonconservative_parts(sys, cm, vel, t0 + 0.5 * dt, rates)
-    return {k: dt * dd.power(f, vel) for k, f in parts.items()}
-
-
 def _midpoint_forces(sys, cfg0, cfg1, t0, dt):
-    """(F⁻, F⁺): the midpoint virtual work Δt f·δq_{k+½} pulled back to q_k and q_{k+1}."""
+    """(F⁻, F⁺, work): the midpoint virtual work Δt f·δq_{k+½} pulled back to q_k and
+    q_{k+1}, and the work (J) done over the step by each kind of non-conservative force
+    (midpoint rule, :func:`flexitube.dynamics.discrete.nonconservative_parts`)."""
     cm, vel = midpoint(cfg0, cfg1, dt)
-    rates = dd.strain_rates_between(sys, cfg0, cfg1, dt)
-    f = dd.nonconservative_force(sys, cm, vel, t0 + 0.5 * dt, rates)
+    rates = dd.strain_rates_between(sys, cfg0, cfg1, dt) if sys.has_kv else None
+    parts = dd.nonconservative_parts(sys, cm, vel, t0 + 0.5 * dt, rates)
+    work = {k: dt * dd.power(f, vel) for k, f in parts.items()}
+    f = None
+    for part in parts.values():
+        f = part if f is None else f + part
+    if not sys.has_torques:
+        # nodes and labels: the midpoint is the mean of the end points, δq_{k+½} = ½(δq_k +
+        # δq_{k+1}); without couples the frames' pull-back is not needed
+        half = Tangent(0.5 * f.r, jnp.zeros_like(f.w), 0.5 * f.chi).scale(dt)
+        return half, half, work
     z = dd.zeros_like_tangent(cfg0)
 
     def disp(e0, e1):
@@ -73,7 +76,7 @@ def _midpoint_forces(sys, cfg0, cfg1, t0, dt):
 
     _, vjp = jax.vjp(disp, z, z)
     Fm, Fp = vjp(f)
-    return Fm.scale(dt), Fp.scale(dt)
+    return Fm.scale(dt), Fp.scale(dt), work
 
 
 @partial(jax.tree_util.register_dataclass,
@@ -170,8 +173,9 @@ class ImplicitMidpoint:
                                                    dd.retract(cfg1, e1), dt),
                 argnums=(0, 1))(z, z)
             A, p1 = p0 + D1, D2
+            work = {}
             if sys.nonconservative:
-                Fm, Fp = _midpoint_forces(sys, cfg0, cfg1, t0, dt)
+                Fm, Fp, work = _midpoint_forces(sys, cfg0, cfg1, t0, dt)
                 A, p1 = A + Fm, p1 + Fp
             if sys.has_fluid:
                 A = A + Gvjp(mu)[0].scale(dt)
@@ -179,7 +183,7 @@ class ImplicitMidpoint:
             else:
                 B = jnp.zeros(sys.n_elements)
             R = to_cells(lay, sys, A.r, A.w, A.chi, B)
-            return jnp.where(fixed, X - presc, R), (p1, A.chi[0])
+            return jnp.where(fixed, X - presc, R), (p1, A.chi[0], work)
 
         inc = state.increment
         X0 = to_cells(lay, sys, inc.r, inc.w, inc.chi, state.mu)
@@ -204,16 +208,16 @@ class ImplicitMidpoint:
         'inlet_reaction' (generalised force on the inlet label, Pa)). An
         :class:`ImplicitState` in gives an :class:`ImplicitState` out."""
         dt = self.dt
-        cfg0, t0 = state.config, state.t
+        t0 = state.t
         F_full, X0, lay, cfg_of = self._problem(sys, state)
         cache = state.newton if isinstance(state, ImplicitState) else None
         if cache is not None and self.jacobian == "reuse":
-            X, it, err, ok, (p1, a0), cache, nj = chord_newton(
+            X, it, err, ok, (p1, a0, work), cache, nj = chord_newton(
                 F_full, X0, lay, sys.cyclic, cache, tol=self.tol, max_iter=self.max_iter,
                 rate=self.refresh_rate, refresh_cost=self.refresh_cost)
         else:
             full = self.jacobian == "iteration"
-            X, it, err, ok, (p1, a0) = newton(F_full, X0, lay, sys.cyclic, tol=self.tol,
+            X, it, err, ok, (p1, a0, work) = newton(F_full, X0, lay, sys.cyclic, tol=self.tol,
                                               max_iter=self.max_iter, refresh=int(full))
             nj = it if full else jnp.ones((), jnp.int32)
         cfg1, mu = cfg_of(X)
@@ -227,5 +231,5 @@ class ImplicitMidpoint:
         info = {"mu": mu, "iterations": it, "converged": ok, "error": err,
                 "jacobians": nj, "inlet_reaction": reaction}
         if sys.nonconservative:
-            info["work"] = step_work(sys, cfg0, cfg1, t0, dt)
+            info["work"] = work  # at the accepted iterate, like p_{k+1}
         return new, info

@@ -31,14 +31,17 @@ from flexitube.dynamics import banded
 from flexitube.dynamics.layout import Layout, blocks, unblocks
 
 
-def _factor(F, X, lay: Layout, cyclic: bool, with_value: bool = False):
+def _factor(F, X, lay: Layout, cyclic: bool, with_value: bool = False,
+            affine: bool = False):
     """Row-equilibrated factorised Jacobian of F at X: (factor, srow), and with
-    ``with_value`` also F(X) = (residual, aux) from the same linearisation."""
+    ``with_value`` also F(X) = (residual, aux) from the same linearisation. ``affine``: F is
+    affine in X (:func:`flexitube.dynamics.banded.jacobian_blocks`)."""
     def fb(Xb):
         R, aux = F(unblocks(lay, Xb))
         return blocks(lay, R), aux
 
-    (lo, d, up), Rb, aux = banded.jacobian_blocks(fb, blocks(lay, X), cyclic, has_aux=True)
+    (lo, d, up), Rb, aux = banded.jacobian_blocks(fb, blocks(lay, X), cyclic, has_aux=True,
+                                                  affine=affine)
     rmax = jnp.maximum(jnp.max(jnp.abs(jnp.concatenate([lo, d, up], axis=2)), axis=2), 1e-300)
     srow = 1.0 / rmax  # (n_blocks, B)
     fac = banded.factor(lo * srow[..., None], d * srow[..., None], up * srow[..., None], cyclic)
@@ -240,9 +243,10 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
 
 
 def linear_factor(F, lay: Layout, cyclic: bool, X0):
-    """Factorised (row-equilibrated) matrix of an affine F (its Jacobian at X0), for
-    :func:`linear_solve` when the same matrix serves several right-hand sides."""
-    return _factor(lambda X: (F(X), None), X0, lay, cyclic)
+    """Factorised (row-equilibrated) matrix of an affine F (its Jacobian at X0, from F at the
+    colour seeds: no derivative of F is traced), for :func:`linear_solve` when the same
+    matrix serves several right-hand sides."""
+    return _factor(lambda X: (F(X), None), X0, lay, cyclic, affine=True)
 
 
 def linear_solve(F, lay: Layout, cyclic: bool, X0, factor=None):

@@ -199,6 +199,130 @@ def _no_event():
 
 _run_chunk_jit = jax.jit(_run_chunk, static_argnums=(7, 8))
 
+# persistent-cache hits seen while a chunk function is compiled (jax.monitoring events)
+_CACHE_HITS = [0]
+
+
+def _count_cache_hits(event, **kw):
+    if event == "/jax/compilation_cache/cache_hits":
+        _CACHE_HITS[0] += 1
+
+
+jax.monitoring.register_event_listener(_count_cache_hits)
+
+
+class Simulation:
+    """A prepared run of :func:`simulate`: the compiled time loop of one tube structure and
+    the run's bookkeeping. :meth:`compile` compiles (or loads from JAX's persistent
+    compilation cache) the chunk loop and says how long it took, so that a front end can
+    show it as its own phase; iterating runs the chunks (:func:`iter_simulate`).
+
+    Arguments as :func:`iter_simulate`."""
+
+    def __init__(self, system: TubeSystem, integrator, state0: State, *, t1: float,
+                 save_every: int = 1, chunk_frames: int = 64, check_wellposed: bool = True):
+        if hasattr(integrator, "check"):
+            integrator.check(system)
+        self.system, self.integrator = system, integrator
+        self.dt = float(integrator.dt)
+        self.t0 = float(state0.t)
+        n_steps = int(round((float(t1) - self.t0) / self.dt))
+        if n_steps < 1:
+            raise ParameterError("t1", f"must exceed t0 + dt = {self.t0 + self.dt} s", t1)
+        if save_every < 1:
+            raise ParameterError("save_every", "must be an integer >= 1", save_every)
+        self.save_every, self.chunk_frames = int(save_every), int(chunk_frames)
+        self.n_frames = n_steps // self.save_every + 1
+        self.watch = bool(check_wellposed) and _watch(system)
+        if hasattr(integrator, "prepare"):  # e.g. room for the implicit solver's Jacobian
+            state0 = integrator.prepare(system, state0)
+        work = {k: jnp.zeros((), dtype=jnp.float64) for k in WORK_KINDS}
+        self.carry0 = (state0, work)
+        self._compiled = None
+        self.compile_seconds = None
+        self.from_cache = False
+
+    def _args(self, carry, nf, last_steps):
+        return (self.system, self.integrator, carry, nf, self.save_every, last_steps,
+                self.t0, self.chunk_frames, self.watch)
+
+    def compile(self) -> float:
+        """Compile the chunk loop (once; seconds, including tracing). ``from_cache`` tells
+        whether XLA's executable came from the persistent compilation cache."""
+        if self._compiled is None:
+            import time
+
+            hits = _CACHE_HITS[0]
+            start = time.perf_counter()
+            nf = min(self.chunk_frames, self.n_frames)
+            lowered = _run_chunk_jit.lower(*self._args(self.carry0, nf, self.save_every))
+            self._compiled = lowered.compile()
+            self.compile_seconds = time.perf_counter() - start
+            self.from_cache = _CACHE_HITS[0] > hits
+        return self.compile_seconds
+
+    def _chunk(self, carry, nf, last_steps):
+        self.compile()
+        args = self._args(carry, nf, last_steps)
+        return self._compiled(*(a for i, a in enumerate(args) if i not in (7, 8)))
+
+    def __iter__(self):
+        return self.run()
+
+    def run(self) -> Iterator[dict]:
+        """Generator of frame chunks; its return value is (final State, stats)."""
+        system, dt, save_every, watch = self.system, self.dt, self.save_every, self.watch
+        carry = self.carry0
+        done = 0
+        stats = {"steps": 0, "max_newton_iterations": 0, "newton_failures": 0,
+                 "status": "ok"}
+        final = carry[0]
+        while done < self.n_frames:
+            nf = min(self.chunk_frames, self.n_frames - done)
+            final_chunk = done + nf == self.n_frames
+            last_steps = int(system.has_fluid) if final_chunk else save_every
+            carry_end, last, frames = self._chunk(carry, nf, last_steps)
+            frames = {k: np.asarray(v)[:nf] for k, v in frames.items()}
+            done += nf
+            # the chunk ran save_every steps past its last frame; keep going from there
+            # unless this was the final frame (t1, one step past it), in which case the
+            # state at t1 is `last`
+            final = last[0]
+            carry = carry_end
+            stats["steps"] = (done - 1) * save_every
+            stats["max_newton_iterations"] = max(stats["max_newton_iterations"],
+                                                 int(frames["newton_iterations"].max()))
+            stats["newton_failures"] += int(frames["newton_failures"].sum())
+            event = _first_event(system, frames, dt) if watch else None
+            if event is not None:
+                # stop at the first ill-posed / step-unstable instant: later frames are not
+                # physics
+                k, stats["status"] = event
+                frames = {n: v[: k + 1] for n, v in frames.items()}
+                stats["steps"] = (done - nf + k) * save_every
+                yield frames
+                break
+            if watch:
+                w = frames["pressure_couple_omega"]
+                w = w[np.isfinite(w)]
+                if w.size:
+                    stats["max_dt_omega_p"] = max(stats.get("max_dt_omega_p", 0.0),
+                                                  float(w.max()) * dt)
+            ok = np.isfinite(frames["position"]).all()
+            yield frames
+            if not ok:
+                stats["status"] = "diverged (non-finite state)"
+                if watch:
+                    # the step limit is checked at saved frames only: a blow-up between
+                    # frames
+                    stats["status"] += (
+                        f"; largest dt*omega_p at the saved frames "
+                        f"{stats.get('max_dt_omega_p', 0.0):.3g} (the implicit step needs "
+                        f"< 2 between frames too: save more often or reduce dt; "
+                        f"docs/theory/discretisation.md §8.2)")
+                break
+        return final, stats
+
 
 def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
                   save_every: int = 1, chunk_frames: int = 64,
@@ -208,68 +332,11 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
     initial state). The generator's return value (``StopIteration.value``) is the final
     :class:`State` at t1 and the run statistics. ``check_wellposed`` (default on; only
     active when the flow area depends on the curvature) stops the run with an "ill-posed …"
-    or "time step too large …" status (module docstring)."""
-    if hasattr(integrator, "check"):
-        integrator.check(system)
-    dt = float(integrator.dt)
-    t0 = float(state0.t)
-    n_steps = int(round((float(t1) - t0) / dt))
-    if n_steps < 1:
-        raise ParameterError("t1", f"must exceed t0 + dt = {t0 + dt} s", t1)
-    if save_every < 1:
-        raise ParameterError("save_every", "must be an integer >= 1", save_every)
-    n_frames_total = n_steps // save_every + 1
-    watch = bool(check_wellposed) and _watch(system)
-    work = {k: jnp.zeros((), dtype=jnp.float64) for k in WORK_KINDS}
-    if hasattr(integrator, "prepare"):  # e.g. room for the implicit solver's Jacobian cache
-        state0 = integrator.prepare(system, state0)
-    carry = (state0, work)
-    done = 0
-    stats = {"steps": 0, "max_newton_iterations": 0, "newton_failures": 0, "status": "ok"}
-    final = state0
-    while done < n_frames_total:
-        nf = min(chunk_frames, n_frames_total - done)
-        final_chunk = done + nf == n_frames_total
-        last_steps = int(system.has_fluid) if final_chunk else save_every
-        carry_end, last, frames = _run_chunk_jit(system, integrator, carry, nf, save_every,
-                                                 last_steps, t0, chunk_frames, watch)
-        frames = {k: np.asarray(v)[:nf] for k, v in frames.items()}
-        done += nf
-        # the chunk ran save_every steps past its last frame; keep going from there unless
-        # this was the final frame (t1, one step past it), in which case the state at t1 is
-        # `last`
-        final = last[0]
-        carry = carry_end
-        stats["steps"] = (done - 1) * save_every
-        stats["max_newton_iterations"] = max(stats["max_newton_iterations"],
-                                             int(frames["newton_iterations"].max()))
-        stats["newton_failures"] += int(frames["newton_failures"].sum())
-        event = _first_event(system, frames, dt) if watch else None
-        if event is not None:
-            # stop at the first ill-posed / step-unstable instant: later frames are not physics
-            k, stats["status"] = event
-            frames = {n: v[: k + 1] for n, v in frames.items()}
-            stats["steps"] = (done - nf + k) * save_every
-            yield frames
-            break
-        if watch:
-            w = frames["pressure_couple_omega"]
-            w = w[np.isfinite(w)]
-            if w.size:
-                stats["max_dt_omega_p"] = max(stats.get("max_dt_omega_p", 0.0),
-                                              float(w.max()) * dt)
-        ok = np.isfinite(frames["position"]).all()
-        yield frames
-        if not ok:
-            stats["status"] = "diverged (non-finite state)"
-            if watch:
-                # the step limit is checked at saved frames only: a blow-up between frames
-                stats["status"] += (f"; largest dt*omega_p at the saved frames "
-                                    f"{stats.get('max_dt_omega_p', 0.0):.3g} (the implicit "
-                                    f"step needs < 2 between frames too: save more often or "
-                                    f"reduce dt; docs/theory/discretisation.md §8.2)")
-            break
-    return final, stats
+    or "time step too large …" status (module docstring). The loop of a tube structure is
+    compiled once, whatever ``t1``, ``save_every`` or the values of the system
+    (:class:`Simulation`)."""
+    return Simulation(system, integrator, state0, t1=t1, save_every=save_every,
+                      chunk_frames=chunk_frames, check_wellposed=check_wellposed).run()
 
 
 def _first_event(system: TubeSystem, frames: dict, dt: float):

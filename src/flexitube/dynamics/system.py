@@ -251,7 +251,8 @@ _DATA = ["tube", "length", "outlet_pressure", "gravity", "kv_bending", "kv_shear
          "drag", "drag_rotational", "loads", "inflow", "frame_left", "frame_right",
          "load_factor", "inflow_factor", "period"]
 _META = ["n_elements", "topology", "left", "right", "has_fluid", "area_uses_curvature",
-         "open_flow", "has_kv", "nonconservative", "lumped_mass", "axisymmetric"]
+         "open_flow", "has_kv", "nonconservative", "lumped_mass", "axisymmetric",
+         "has_torques"]
 
 
 @partial(jax.tree_util.register_dataclass, data_fields=_DATA, meta_fields=_META)
@@ -304,6 +305,7 @@ class TubeSystem:
     nonconservative: bool = False
     lumped_mass: bool = False
     axisymmetric: bool = False
+    has_torques: bool = False
 
     # -- grid ----------------------------------------------------------------------
     @property
@@ -374,15 +376,20 @@ def _derived_flags(sys: TubeSystem, fallback: TubeSystem | None = None) -> dict:
         out["has_kv"] = kv[0] > 0 or kv[1] > 0
         out["nonconservative"] = any(v > 0 for v in kv) or len(sys.loads) > 0 \
             or sys.inflow is not None
+        out["has_torques"] = out["has_kv"] or kv[3] > 0 or _has_moments(sys.loads)
     if fallback is not None:
         try:
             out["axisymmetric"] = _axisymmetric(tube)
         except (jax.errors.TracerArrayConversionError, jax.errors.ConcretizationTypeError):
             pass
         for k in ("has_fluid", "area_uses_curvature", "has_kv", "nonconservative",
-                  "axisymmetric"):
+                  "axisymmetric", "has_torques"):
             out.setdefault(k, getattr(fallback, k))
     return out
+
+
+def _has_moments(loads) -> bool:
+    return any(ld.kind == "moment" for ld in loads)
 
 
 def _axisymmetric(tube: Tube) -> bool:
@@ -520,4 +527,6 @@ def tube_system(
                              or inflow is not None),
         lumped_mass=bool(lumped_mass),
         axisymmetric=_axisymmetric(tube),
+        has_torques=bool(float(kv[0]) > 0 or float(kv[1]) > 0 or float(drag_rotational) > 0
+                         or _has_moments(loads)),
     )

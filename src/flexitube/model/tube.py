@@ -9,7 +9,6 @@ directly from the stiffnesses.
 from __future__ import annotations
 
 import dataclasses
-import math
 from functools import partial
 
 import jax
@@ -122,52 +121,27 @@ class Tube:
         a_curvature: float = 0.0,
         natural_curvature=0.0,
     ) -> Tube:
-        """Thick-walled circular tube from radii (m), moduli (Pa) and densities (kg/m³).
-
-        Exactly one of ``shear_modulus`` and ``poisson_ratio`` may be given (default ν = 0.5,
-        rubber). ``shear_coefficient`` k' defaults to the hollow-circle value of Cowper (1966),
-        k' = 6(1+ν)(1+m²)² / [(7+6ν)(1+m²)² + (20+12ν) m²], m = r_in / r_out. The flow area is
-        π r_in² with the :class:`~flexitube.model.cross_section.StrainArea` law of coefficients
-        ``a_stretch`` (dimensionless) and ``a_curvature`` (m²).
+        """Thick-walled circular tube from radii (m), moduli (Pa) and densities (kg/m³):
+        the properties of :func:`flexitube.sections.hollow_circle` (at most one of
+        ``shear_modulus`` and ``poisson_ratio``, default ν = 0.5, rubber; ``shear_coefficient``
+        k' by default Cowper's). The flow area is π r_in² with the
+        :class:`~flexitube.model.cross_section.StrainArea` law of coefficients ``a_stretch``
+        (dimensionless) and ``a_curvature`` (m²).
         """
         from flexitube.model.cross_section import StrainArea
+        from flexitube.sections import hollow_circle
 
-        ri, ro = float(inner_radius), float(outer_radius)
-        if not ri >= 0:
-            raise ValueError(f"inner_radius: must be >= 0 m, got {ri}")
-        if not ro > ri:
-            raise ValueError(f"outer_radius: must be > inner_radius ({ri} m), got {ro}")
-        if not youngs_modulus > 0:
-            raise ValueError(f"youngs_modulus: must be > 0 Pa, got {youngs_modulus}")
-        if not wall_density > 0:
-            raise ValueError(f"wall_density: must be > 0 kg/m^3, got {wall_density}")
-        if shear_modulus is not None and poisson_ratio is not None:
-            raise ValueError("shear_modulus: give either shear_modulus or poisson_ratio, not both")
-        if shear_modulus is None:
-            nu = 0.5 if poisson_ratio is None else float(poisson_ratio)
-            if not -1.0 < nu <= 0.5:
-                raise ValueError(f"poisson_ratio: must be in (-1, 0.5], got {nu}")
-            G = youngs_modulus / (2.0 * (1.0 + nu))
-        else:
-            G = float(shear_modulus)
-            if not G > 0:
-                raise ValueError(f"shear_modulus: must be > 0 Pa, got {G}")
-            nu = youngs_modulus / (2.0 * G) - 1.0
-        aw = math.pi * (ro**2 - ri**2)  # wall area
-        I = math.pi * (ro**4 - ri**4) / 4.0  # second moment of area
-        if shear_coefficient is None:
-            m2 = (ri / ro) ** 2
-            shear_coefficient = (
-                6 * (1 + nu) * (1 + m2) ** 2 / ((7 + 6 * nu) * (1 + m2) ** 2 + (20 + 12 * nu) * m2)
-            )
-        E = float(youngs_modulus)
+        sec = hollow_circle(inner_radius=inner_radius, outer_radius=outer_radius,
+                            youngs_modulus=youngs_modulus, wall_density=wall_density,
+                            shear_modulus=shear_modulus, poisson_ratio=poisson_ratio,
+                            shear_coefficient=shear_coefficient)
         return cls.create(
-            bending_stiffness=[G * 2 * I, E * I, E * I],
-            shear_stiffness=[E * aw, shear_coefficient * G * aw, shear_coefficient * G * aw],
-            mass_per_length=wall_density * aw,
-            rotary_inertia=[wall_density * 2 * I, wall_density * I, wall_density * I],
+            bending_stiffness=list(sec.bending_stiffness),
+            shear_stiffness=list(sec.shear_stiffness),
+            mass_per_length=sec.mass_per_length,
+            rotary_inertia=list(sec.rotary_inertia),
             fluid_density=fluid_density,
-            area_law=StrainArea(math.pi * ri**2, a_stretch, a_curvature),
+            area_law=StrainArea(sec.flow_area, a_stretch, a_curvature),
             natural_curvature=natural_curvature,
         )
 

@@ -26,50 +26,35 @@ Lagrangian density:
 * :mod:`.geometric_plots` -- dispersion, threshold and mode-shape figures.
 """
 
-from flexitube.stability.classical import (
-    BOUNDARY_CONDITIONS,
-    ClassicalModel,
-    ClassicalPipe,
-    stability,
-)
-from flexitube.stability.critical import Crossing, StabilityMap, stability_map
-from flexitube.stability.dispersion import (
-    Dispersion,
-    characteristic_speeds,
-    unstable_bands,
-    well_posedness_threshold,
-)
-from flexitube.stability.geometric import (
-    FiniteTube,
-    dimensionless_stability,
-    finite_spectrum,
-)
-from flexitube.stability.geometric import stability as geometric_stability
-from flexitube.stability.groups import dimensionless_base, dimensionless_tube
-from flexitube.stability.linearisation import BaseState
-from flexitube.stability.neutral import NeutralCurve, neutral_curve
-from flexitube.stability.si import SIPipe
+# Submodules are imported on first use: the classical model is NumPy/SciPy only, and its
+# command-line tools must not wait for JAX, which the geometric model needs.
+_LAZY = {
+    "BOUNDARY_CONDITIONS": "classical", "ClassicalModel": "classical",
+    "ClassicalPipe": "classical", "stability": "classical",
+    "Crossing": "critical", "StabilityMap": "critical", "stability_map": "critical",
+    "Dispersion": "dispersion", "characteristic_speeds": "dispersion",
+    "unstable_bands": "dispersion", "well_posedness_threshold": "dispersion",
+    "FiniteTube": "geometric", "dimensionless_stability": "geometric",
+    "finite_spectrum": "geometric", "geometric_stability": ("geometric", "stability"),
+    "dimensionless_base": "groups", "dimensionless_tube": "groups",
+    "BaseState": "linearisation", "NeutralCurve": "neutral", "neutral_curve": "neutral",
+    "SIPipe": "si",
+}
 
-__all__ = [
-    "BOUNDARY_CONDITIONS",
-    "BaseState",
-    "Dispersion",
-    "FiniteTube",
-    "characteristic_speeds",
-    "dimensionless_base",
-    "dimensionless_stability",
-    "dimensionless_tube",
-    "finite_spectrum",
-    "geometric_stability",
-    "unstable_bands",
-    "well_posedness_threshold",
-    "ClassicalModel",
-    "ClassicalPipe",
-    "Crossing",
-    "NeutralCurve",
-    "SIPipe",
-    "StabilityMap",
-    "neutral_curve",
-    "stability",
-    "stability_map",
-]
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        where = _LAZY[name]
+        module, attr = (where, name) if isinstance(where, str) else where
+        value = getattr(importlib.import_module(f"flexitube.stability.{module}"), attr)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'flexitube.stability' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -102,10 +102,12 @@ class SIPipe:
         EI = E π (r_out⁴ − r_in⁴)/4, m = ρ_wall π (r_out² − r_in²), M = ρ_fluid π r_in².
         Other keywords as in the class.
         """
+        from flexitube.sections import hollow_circle
+
         check_range("r_in", r_in, 0.0, None)
         if not r_out > r_in:
             raise ParameterError("r_out", f"must be > r_in = {r_in}", r_out)
-        EI = E * math.pi * (r_out**4 - r_in**4) / 4
-        m = rho_wall * math.pi * (r_out**2 - r_in**2)
-        M = rho_fluid * math.pi * r_in**2
-        return cls(EI=EI, M=M, m=m, L=L, **kw)
+        sec = hollow_circle(inner_radius=r_in, outer_radius=r_out, youngs_modulus=E,
+                            wall_density=1.0)  # m ∝ ρ_wall: ρ_wall = 0 is allowed here
+        return cls(EI=sec.EI, M=rho_fluid * sec.flow_area, m=rho_wall * sec.mass_per_length,
+                   L=L, **kw)
