@@ -361,7 +361,7 @@ def _save_every(case: Case, dt: float) -> int:
 
 def engine(case: Case) -> Engine:
     """Everything :func:`~flexitube.case.runner.run_case` needs to simulate ``case``."""
-    from flexitube.dynamics.simulate import simulate
+    from flexitube.dynamics.simulate import Simulation
     from flexitube.dynamics.state import reference_config
     from flexitube.io.schema import VARIABLES
 
@@ -386,22 +386,25 @@ def engine(case: Case) -> Engine:
     # The chunk size is static (one compile per structure): every run, whatever its length,
     # uses output.chunk; the frames of the last chunk past the run's end are never computed.
     t_end = case.run.duration
-    chunk = case.output.chunk
-    t1 = t_end
+    sim = Simulation(sys, integ, state0, t1=t_end, save_every=save_every,
+                     chunk_frames=case.output.chunk)
+
+    def compile_loop():
+        return sim.compile(), sim.from_cache
 
     def run(callback):
-        def convert(frames):
+        chunks = sim.run()
+        while True:
+            try:
+                frames = next(chunks)
+            except StopIteration as stop:
+                status = stop.value[1].get("status", "ok")
+                return None if status == "ok" else str(status)
             keep = np.asarray(frames["time"]) <= t_end + 0.5 * dt
-            if not keep.any():
-                return
-            kept = {k: np.asarray(v)[keep] for k, v in frames.items()
-                    if k == "time" or k in VARIABLES}
-            callback(place.frame_to_lab(kept))
-
-        sol = simulate(sys, integ, state0, t1=t1, save_every=save_every, callback=convert,
-                       chunk_frames=chunk, throw=False)
-        status = sol.stats.get("status", "ok")
-        return None if status == "ok" else str(status)
+            if keep.any():
+                kept = {k: np.asarray(v)[keep] for k, v in frames.items()
+                        if k == "time" or k in VARIABLES}
+                callback(place.frame_to_lab(kept))
 
     attrs = {"integrator": type(integ).__name__, "time_step_s": dt,
              "save_every_steps": save_every, "elements": sys.n_elements}
@@ -417,7 +420,7 @@ def engine(case: Case) -> Engine:
             return measure(case, wave, ds["time"].values, pos, ds["s_node"].values)
 
     return Engine(static=static, t_end=case.run.duration, run=run, attrs=attrs,
-                  analyse=analyse)
+                  analyse=analyse, compile=compile_loop)
 
 
 # ---------------------------------------------------------------------------------------------

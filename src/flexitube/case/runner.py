@@ -46,6 +46,9 @@ class Engine:
       returning an object with ``apply(summary)`` (the run summary with the analysis) and
       ``attributes()`` (added to the results file): e.g. the measured speed and shape error
       of an exact travelling wave (:func:`flexitube.case.travelling.measure`).
+    * ``compile`` -- optional ``compile()`` that compiles the time loop before ``run``
+      (returns (seconds, whether it came from the persistent compilation cache)), so that it
+      can be shown as its own phase.
     """
 
     static: dict[str, np.ndarray]
@@ -53,6 +56,7 @@ class Engine:
     run: Callable[[Callable[[Chunk], None]], str | None]
     attrs: dict = dataclasses.field(default_factory=dict)
     analyse: Callable | None = None
+    compile: Callable[[], tuple[float, bool]] | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -117,11 +121,15 @@ def default_engine(case: Case) -> Engine:
 
 
 def run_case(case, out=None, *, progress: Callable[[float, float], None] | None = None,
-             engine: Engine | None = None) -> RunResult:
+             engine: Engine | None = None,
+             on_compile: Callable[[str, float | None, bool], None] | None = None
+             ) -> RunResult:
     """Run a case and write its results directory; returns a :class:`RunResult`.
 
     ``out`` overrides the results directory (default: ``case.results_dir()``). ``progress``
-    is called as ``progress(t, t_end)`` (s) after every chunk. ``engine`` defaults to
+    is called as ``progress(t, t_end)`` (s) after every chunk; ``on_compile(phase,
+    seconds, cached)`` before ("start", None, False) and after ("done", s, from the cache)
+    the time loop is compiled (:attr:`Engine.compile`). ``engine`` defaults to
     :func:`default_engine` (the nonlinear simulator). On an exception
     (including Ctrl-C) the results file keeps every chunk written so far and is marked
     ``interrupted``/``failed``; the exception propagates.
@@ -156,6 +164,13 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
             progress(writer.t_last, engine.t_end)
 
     try:
+        compile_loop = getattr(engine, "compile", None)
+        if compile_loop is not None:
+            if on_compile is not None:
+                on_compile("start", None, False)
+            seconds, cached = compile_loop()
+            if on_compile is not None:
+                on_compile("done", seconds, cached)
         failure = engine.run(callback)
     except KeyboardInterrupt:
         writer.close("interrupted", error="interrupted by the user (KeyboardInterrupt)")

@@ -92,10 +92,18 @@ def execute(case, out: Path | None, *, quiet: bool = False, engine=None):
             state["progress"], state["task"] = p, task
         state["progress"].update(state["task"], completed=min(t, t_end))
 
+    def on_compile(phase: str, seconds: float | None, cached: bool) -> None:
+        if phase == "start":
+            console.print("  compiling the time loop (once per tube structure) …")
+        else:
+            how = "loaded from the compilation cache" if cached else "compiled"
+            console.print(f"  {how} in {seconds:.1f} s; running")
+
     if not quiet:
-        console.print(f"[bold]flexitube run[/bold] {case.name}: compiling and starting …")
+        console.print(f"[bold]flexitube run[/bold] {case.name}: setting up …")
     try:
-        result = run_case(case, out, progress=None if quiet else progress, engine=engine)
+        result = run_case(case, out, progress=None if quiet else progress, engine=engine,
+                          on_compile=None if quiet else on_compile)
     except KeyboardInterrupt:
         where = case.results_dir(out)
         console.print(f"interrupted: the results saved so far are in {where}")
