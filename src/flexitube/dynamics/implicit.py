@@ -98,7 +98,8 @@ _JACOBIAN = ("reuse", "step", "iteration")
 
 
 @partial(jax.tree_util.register_dataclass, data_fields=["dt"],
-         meta_fields=["tol", "max_iter", "jacobian", "refresh_rate", "refresh_cost"])
+         meta_fields=["tol", "max_iter", "jacobian", "refresh_rate", "refresh_cost",
+                      "ensemble_axis"])
 @dataclasses.dataclass(frozen=True)
 class ImplicitMidpoint:
     """Variational midpoint integrator on SO(3) with SHAKE/RATTLE constraints.
@@ -119,6 +120,11 @@ class ImplicitMidpoint:
     * ``"step"`` -- a fresh Jacobian at every step's predictor, kept for that step's
       iterations (simplified Newton).
     * ``"iteration"`` -- full Newton (a fresh Jacobian at every iterate; reference).
+
+    ``ensemble_axis``: set by :func:`~flexitube.dynamics.ensemble.simulate_ensemble` (the
+    vmapped axis of an ensemble): the members then refresh their Jacobians together,
+    whenever one of them needs it, so that the refresh stays a branch and is not computed
+    at every iteration for all of them.
     """
 
     dt: float
@@ -127,6 +133,7 @@ class ImplicitMidpoint:
     jacobian: str = "reuse"
     refresh_rate: float = 0.5
     refresh_cost: float = 15.0
+    ensemble_axis: str | None = None
     order = 2
 
     def __post_init__(self):
@@ -214,7 +221,8 @@ class ImplicitMidpoint:
         if cache is not None and self.jacobian == "reuse":
             X, it, err, ok, (p1, a0, work), cache, nj = chord_newton(
                 F_full, X0, lay, sys.cyclic, cache, tol=self.tol, max_iter=self.max_iter,
-                rate=self.refresh_rate, refresh_cost=self.refresh_cost)
+                rate=self.refresh_rate, refresh_cost=self.refresh_cost,
+                axis_name=self.ensemble_axis)
         else:
             full = self.jacobian == "iteration"
             X, it, err, ok, (p1, a0, work) = newton(F_full, X0, lay, sys.cyclic, tol=self.tol,

@@ -177,7 +177,8 @@ def empty_cache(lay: Layout, cyclic: bool, dtype=jnp.float64) -> NewtonCache:
 
 
 def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: float,
-                 max_iter: int, rate: float, refresh_cost: float):
+                 max_iter: int, rate: float, refresh_cost: float,
+                 axis_name: str | None = None):
     """Chord Newton for F(X)[0] = 0 from X0 with the Newton matrix of ``cache``.
 
     Iteration k solves J_c δX_k = F(X_k) with the cached factorisation J_c and sets
@@ -196,6 +197,10 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
     less than ``rate`` per iteration. After a refresh the contraction is quadratic again
     (full Newton in the worst case).
 
+    ``axis_name``: the name of a ``vmap`` axis (an ensemble of systems): the refresh is then
+    decided for all members at once (any member stale), so that it stays a branch under
+    ``vmap`` instead of a select that evaluates the Jacobian at every iteration.
+
     Returns (X, iterations, last scaled update, converged, aux(X), new cache, Jacobian
     evaluations in this solve); X and aux as in :func:`newton`.
     """
@@ -206,7 +211,7 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
         return (c[2] > tol) & (c[1] < max_iter)
 
     def body(c):
-        X, it, _, ep_prev, _, _, fac, srow, nj, m_prev, done_prev = c
+        X, it, e_last, ep_prev, _, _, fac, srow, nj, m_prev, done_prev = c
         R, aux = F(X)
         dX = _solve(lay, fac, srow, R)
         e, ep, m = _err_of(lay, dX, X, tol, m_prev)
@@ -219,6 +224,11 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
         # μ lags the primal unknowns by one iteration: judge its rate only after that
         slow_mu = done & done_prev & (m > MU_RTOL_FLOOR) & (m > rate * m_prev)
         stale = ((it == 0) & (nj == 0) & ~cache.valid) | (e == jnp.inf) | slow | slow_mu
+        if axis_name is not None:
+            # members that have converged (still iterated by the batched loop, their updates
+            # discarded) do not vote
+            active = (e_last > tol) & (it < max_iter)
+            stale = lax.psum((stale & active).astype(jnp.int32), axis_name) > 0
 
         def refresh(_):
             fac2, s2 = _factor(F, X, lay, cyclic)
