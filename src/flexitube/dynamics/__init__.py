@@ -13,6 +13,7 @@ Theory: docs/theory/discretisation.md. Typical use::
 """
 
 from flexitube.dynamics.diagnostics import frame, frame_numpy
+from flexitube.dynamics.ensemble import simulate_ensemble
 from flexitube.dynamics.equilibrium import Equilibrium, equilibrium
 from flexitube.dynamics.explicit import ExplicitVerlet
 from flexitube.dynamics.implicit import ImplicitMidpoint
@@ -26,7 +27,8 @@ from flexitube.dynamics.linearise import (
     linearise,
     modes,
 )
-from flexitube.dynamics.simulate import Solution, iter_simulate, simulate
+from flexitube.dynamics.sensitivity import least_stable_eigenvalue, steady_state
+from flexitube.dynamics.simulate import Simulation, Solution, iter_simulate, run_steps, simulate
 from flexitube.dynamics.state import State, initial_state, project_velocity
 from flexitube.dynamics.system import (
     Clamped,
@@ -43,8 +45,10 @@ from flexitube.dynamics.system import (
 
 __all__ = [
     "Clamped", "Critical", "End", "Equilibrium", "ExplicitVerlet", "Free", "ImplicitMidpoint",
-    "Inflow", "LinearSystem", "Modes", "Pinned", "PointLoad", "Solution", "State",
-    "TubeSystem", "critical_flow_speed", "critical_parameter", "equilibrium", "frame",
-    "frame_numpy", "growth_rate", "initial_state", "iter_simulate", "linearise", "modes",
-    "point_force", "point_moment", "project_velocity", "simulate", "tube_system",
+    "Inflow", "LinearSystem", "Modes", "Pinned", "PointLoad", "Simulation", "Solution",
+    "State", "TubeSystem", "critical_flow_speed", "critical_parameter", "equilibrium",
+    "frame", "frame_numpy", "growth_rate", "initial_state", "iter_simulate",
+    "least_stable_eigenvalue", "linearise", "modes", "point_force", "point_moment",
+    "project_velocity", "run_steps", "simulate", "simulate_ensemble", "steady_state",
+    "tube_system",
 ]

@@ -30,7 +30,13 @@ from flexitube._jax import jnp
 from flexitube.dynamics import discrete as dd
 from flexitube.dynamics.discrete import Config, Tangent
 from flexitube.dynamics.layout import from_cells, inlet_slot, make_layout, to_cells
-from flexitube.dynamics.newton import NewtonCache, chord_newton, empty_cache, newton
+from flexitube.dynamics.newton import (
+    NewtonCache,
+    chord_newton,
+    empty_cache,
+    linear_solve,
+    newton,
+)
 from flexitube.dynamics.state import State
 from flexitube.dynamics.system import TubeSystem
 from flexitube.errors import ParameterError
@@ -99,7 +105,7 @@ _JACOBIAN = ("reuse", "step", "iteration")
 
 @partial(jax.tree_util.register_dataclass, data_fields=["dt"],
          meta_fields=["tol", "max_iter", "jacobian", "refresh_rate", "refresh_cost",
-                      "ensemble_axis"])
+                      "ensemble_axis", "differentiable"])
 @dataclasses.dataclass(frozen=True)
 class ImplicitMidpoint:
     """Variational midpoint integrator on SO(3) with SHAKE/RATTLE constraints.
@@ -125,6 +131,12 @@ class ImplicitMidpoint:
     vmapped axis of an ensemble): the members then refresh their Jacobians together,
     whenever one of them needs it, so that the refresh stays a branch and is not computed
     at every iteration for all of them.
+
+    ``differentiable=True`` makes the step differentiable in reverse mode (``jax.grad`` of
+    a run's output with respect to the system's values or the initial state): the Newton
+    solve is wrapped in ``jax.lax.custom_root``, whose derivative is the implicit-function
+    theorem (one banded solve with the Jacobian, or its transpose, per step), and the
+    step's outputs are evaluated once more at the solution. The states are the same.
     """
 
     dt: float
@@ -134,6 +146,7 @@ class ImplicitMidpoint:
     refresh_rate: float = 0.5
     refresh_cost: float = 15.0
     ensemble_axis: str | None = None
+    differentiable: bool = False
     order = 2
 
     def __post_init__(self):
@@ -218,16 +231,49 @@ class ImplicitMidpoint:
         t0 = state.t
         F_full, X0, lay, cfg_of = self._problem(sys, state)
         cache = state.newton if isinstance(state, ImplicitState) else None
-        if cache is not None and self.jacobian == "reuse":
-            X, it, err, ok, (p1, a0, work), cache, nj = chord_newton(
-                F_full, X0, lay, sys.cyclic, cache, tol=self.tol, max_iter=self.max_iter,
-                rate=self.refresh_rate, refresh_cost=self.refresh_cost,
-                axis_name=self.ensemble_axis)
+
+        def solve(_, X_start):
+            if cache is not None and self.jacobian == "reuse":
+                X, it, err, ok, aux, c2, nj = chord_newton(
+                    F_full, X_start, lay, sys.cyclic, cache, tol=self.tol,
+                    max_iter=self.max_iter, rate=self.refresh_rate,
+                    refresh_cost=self.refresh_cost, axis_name=self.ensemble_axis)
+            else:
+                full = self.jacobian == "iteration"
+                X, it, err, ok, aux = newton(F_full, X_start, lay, sys.cyclic, tol=self.tol,
+                                             max_iter=self.max_iter, refresh=int(full))
+                c2, nj = cache, (it if full else jnp.ones((), jnp.int32))
+            return X, (it, err, ok, aux, c2, nj)
+
+        if self.differentiable:
+            def banded_solve(matvec, y):
+                # the matrix of the linear map from its values at the colour seeds
+                return linear_solve(lambda x: matvec(x) - y, lay, sys.cyclic,
+                                    jnp.zeros_like(y))
+
+            def tangent_solve(g, y):
+                # g: the residual linearised at the root; as a custom linear solve, reverse
+                # mode solves with the transposed map (the same banded solver) instead of
+                # transposing the solver
+                return jax.lax.custom_linear_solve(g, y, banded_solve,
+                                                   transpose_solve=banded_solve)
+
+            # custom_root gives its auxiliary outputs tangents of their own dtype: solver
+            # statistics (ints, bools) travel as floats and are cast back
+            def solve_float(f, X_start):
+                X, stats = solve(f, X_start)
+                dtypes.append(jax.tree.map(lambda a: a.dtype, stats))
+                return X, jax.tree.map(lambda a: a.astype(jnp.float64), stats)
+
+            dtypes = []
+            X, stats = jax.lax.custom_root(lambda x: F_full(x)[0], X0, solve_float,
+                                           tangent_solve, has_aux=True)
+            stats = jax.tree.map(lambda a, d: jax.lax.stop_gradient(a).astype(d), stats,
+                                 dtypes[0])
+            it, err, ok, _, cache, nj = stats
+            p1, a0, work = F_full(X)[1]
         else:
-            full = self.jacobian == "iteration"
-            X, it, err, ok, (p1, a0, work) = newton(F_full, X0, lay, sys.cyclic, tol=self.tol,
-                                              max_iter=self.max_iter, refresh=int(full))
-            nj = it if full else jnp.ones((), jnp.int32)
+            X, (it, err, ok, (p1, a0, work), cache, nj) = solve(None, X0)
         cfg1, mu = cfg_of(X)
         dr, xi, dchi, _ = from_cells(lay, sys, X)
         if cache is not None:

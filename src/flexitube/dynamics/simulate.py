@@ -339,6 +339,21 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
                       chunk_frames=chunk_frames, check_wellposed=check_wellposed).run()
 
 
+def run_steps(system: TubeSystem, integrator, state0: State, n_steps: int) -> State:
+    """The state after ``n_steps`` (static) steps of ``integrator`` from ``state0``: one
+    ``lax.scan``, with no saving, chunking or checks — a pure function of the system's
+    values and the initial state that ``jax.jit``, ``jax.vmap`` and (with
+    ``ImplicitMidpoint(differentiable=True)``) ``jax.grad`` go through, e.g.
+    d(tip deflection at t)/d(Young's modulus) (docs/user/tutorial.md)."""
+    st = integrator.prepare(system, state0) if hasattr(integrator, "prepare") else state0
+
+    def body(c, _):
+        return integrator.step(system, c)[0], None
+
+    st, _ = jax.lax.scan(body, st, None, length=int(n_steps))
+    return st.without_cache() if hasattr(st, "without_cache") else st
+
+
 def _first_event(system: TubeSystem, frames: dict, dt: float):
     """(frame index, status message) of the first frame with K_eff < 0 during its steps or
     with Δt ω_p ≥ 2 at its state; ``None`` if neither (only frames with a finite state)."""
