@@ -85,3 +85,63 @@ for m in modes.modes:
 if not FAST:
     crit = critical_value(run, "fluid.speed", low=0.0, high=8.0)
     print(crit.message)
+
+# %% [markdown]
+# ## 6. Compile once, then every value is data
+# A tube's *structure* (elements, ends, which terms exist) decides the compiled code; every
+# number is data. After the first analysis of a structure, new values cost no compilation:
+# a parameter study is a loop.
+
+# %%
+import time  # noqa: E402
+
+for U in (3.0, 4.0, 5.0):
+    start = time.perf_counter()
+    m = linear_modes(run.with_value("fluid.speed", U), count=1).modes[0]
+    print(f"U = {U} m/s: least stable mode {m['frequency_hz']:.3f} Hz, growth rate "
+          f"{m['growth_rate']:+.3f} 1/s ({time.perf_counter() - start:.2f} s)")
+
+# %% [markdown]
+# ## 7. Ensembles: many systems of one structure in one call
+# `simulate_ensemble` runs a list of systems that differ only in values (here the flow
+# speed) side by side in one compiled, vmapped loop; the frames get a leading member axis.
+
+# %%
+import numpy as np  # noqa: E402
+
+from flexitube.case.build import initial_state as case_state  # noqa: E402
+from flexitube.case.build import integrator, steady, system  # noqa: E402
+from flexitube.dynamics import simulate_ensemble  # noqa: E402
+
+short = run.with_value("run.duration", 0.1 if FAST else 1.0)
+members = [short.with_value("fluid.speed", U) for U in (3.0, 5.0, 7.0)]
+systems = [system(c) for c in members]
+ens = simulate_ensemble(systems, integrator(short, systems[0]),
+                        [case_state(c, s) for c, s in zip(members, systems, strict=True)],
+                        t1=short.run.duration, save_every=10)
+tips = ens.frames["position"][:, -1, -1, 1]  # lateral tip position at t1, per member (m)
+print("tip deflection at t1 (m):", np.round(tips, 5))
+
+# %% [markdown]
+# ## 8. Derivatives with respect to physical parameters
+# The JAX core differentiates outputs: the growth rate of the least stable mode against the
+# flow speed (`dynamics.sensitivity`, the derivative of a simple eigenvalue), or a time
+# run's output (`ImplicitMidpoint(differentiable=True)` with `dynamics.run_steps`).
+
+# %%
+import jax  # noqa: E402
+
+from flexitube.dynamics import least_stable_eigenvalue  # noqa: E402
+
+# the steady version of the case (no ramp): its inflow_factor scales the 1 m/s
+base = system(steady(short.with_value("fluid.speed", 1.0)))
+
+
+def growth(U):
+    """Growth rate (1/s) of the least stable mode at flow speed U (m/s)."""
+    return least_stable_eigenvalue(base.replace(inflow_factor=U), max_frequency=500.0)[0]
+
+
+U = 5.0
+print(f"growth rate {float(jax.jit(growth)(U)):+.3f} 1/s at {U} m/s, "
+      f"d(growth)/dU = {float(jax.jit(jax.grad(growth))(U)):.3f} 1/m")

@@ -42,10 +42,13 @@ _register()
 
 def run(argv: list[str] | None = None) -> int:
     """Run the CLI on ``argv`` (default: ``sys.argv[1:]``) and return the exit code."""
+    from flexitube import _cpu_threads
     from flexitube.errors import ParameterError
 
     command = typer.main.get_command(app)
     try:
+        # checked before any command (most never import JAX, which reads it)
+        _cpu_threads.requested_threads()
         rv = command.main(args=argv, prog_name="flexitube", standalone_mode=False)
     except ParameterError as exc:
         print(f"flexitube: error: {exc}", file=sys.stderr)

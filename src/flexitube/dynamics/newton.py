@@ -253,10 +253,14 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
 
 
 def linear_factor(F, lay: Layout, cyclic: bool, X0):
-    """Factorised (row-equilibrated) matrix of an affine F (its Jacobian at X0, from F at the
-    colour seeds: no derivative of F is traced), for :func:`linear_solve` when the same
-    matrix serves several right-hand sides."""
-    return _factor(lambda X: (F(X), None), X0, lay, cyclic, affine=True)
+    """Factorised (row-equilibrated) matrix of an affine F (its Jacobian at X0), for
+    :func:`linear_solve` when the same matrix serves several right-hand sides. On open
+    tubes the matrix comes from F at the colour seeds (no derivative of F is traced); on
+    cyclic ones from its forward-mode derivative: there the velocity problem of a straight
+    periodic tube is singular in one multiplier direction (its mean pressure is
+    undetermined), and differences of F at the seeds, with their O(ε |F|) round-off, spoil
+    the exact zeros that keep the block elimination finite."""
+    return _factor(lambda X: (F(X), None), X0, lay, cyclic, affine=not cyclic)
 
 
 def linear_solve(F, lay: Layout, cyclic: bool, X0, factor=None):
