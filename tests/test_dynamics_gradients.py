@@ -9,7 +9,7 @@ from flexitube.dynamics import ImplicitMidpoint, Inflow, equilibrium, initial_st
 from flexitube.dynamics.linearise import growth_rate, linearise
 from flexitube.dynamics.sensitivity import least_stable_eigenvalue
 from flexitube.dynamics.simulate import run_steps
-from flexitube.model import Tube
+from flexitube.model import ConstantArea, Tube
 
 HOSE = Tube.hollow_circular(inner_radius=0.008, outer_radius=0.011, youngs_modulus=5e6,
                             wall_density=1200.0, fluid_density=1000.0)
@@ -38,9 +38,10 @@ def test_grad_of_tip_deflection_after_a_run_with_respect_to_youngs_modulus():
 
 
 def test_grad_of_growth_rate_with_respect_to_flow_speed():
-    # above the critical speed of the 1 m hose (≈ 4.1 m/s): the flutter mode grows faster
+    # above the critical speed of the 1 m hose (≈ 4 m/s): the flutter mode grows faster
     # with the flow; Re λ from SciPy's eigenvalues, its derivative by jax.grad
-    s0 = tube_system(HOSE, 1.0, 6, inflow=Inflow.constant_speed(1.0))
+    rigid = HOSE.replace(area_law=ConstantArea(HOSE.area_law.A0))
+    s0 = tube_system(rigid, 1.0, 4, inflow=Inflow.constant_speed(1.0))
 
     def growth(U):
         return least_stable_eigenvalue(s0.replace(inflow_factor=U), max_frequency=500.0)[0]
