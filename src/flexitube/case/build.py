@@ -493,22 +493,24 @@ def _analysis_state(case: Case, sys):
     return state
 
 
-def _least_stable_first(lam: np.ndarray) -> np.ndarray:
-    """Order of the eigenvalues ``lam`` (1/s): largest growth rate first (|Re λ| below
-    1e-8 |λ| counted as 0: round-off of conservative systems), then by frequency."""
+def _least_stable_first(lam: np.ndarray, inside=None) -> np.ndarray:
+    """Order of the eigenvalues ``lam`` (1/s): those in the resolved band (``inside``, bool)
+    first, then largest growth rate first (|Re λ| below 1e-8 |λ| counted as 0: round-off of
+    conservative systems), then by frequency."""
     growth = np.where(np.abs(lam.real) > 1e-8 * np.maximum(1.0, np.abs(lam)), lam.real, 0.0)
-    return np.lexsort((np.abs(lam.imag), -growth))
+    inside = np.ones(len(lam), bool) if inside is None else np.asarray(inside)
+    return np.lexsort((np.abs(lam.imag), -growth, ~inside))
 
 
 def _spectrum(case: Case, sys):
     """(equilibrium state, LinearSystem, eigenvalues and mode shapes least stable first)."""
-    from flexitube.dynamics.linearise import linearise, modes
+    from flexitube.dynamics.linearise import linearise, modes, resolved
 
     state = _analysis_state(case, sys)
     lin = linearise(sys, state)
     md = modes(lin)
     lam = np.asarray(md.lam)
-    order = _least_stable_first(lam)
+    order = _least_stable_first(lam, resolved(lin, lam))
     return state, lin, lam[order], np.asarray(md.shapes)[:, order]
 
 
@@ -543,7 +545,11 @@ def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
     """The ``count`` (default ``modes.count``) least stable modes of ``case`` about its
     static equilibrium (discrete linearisation, flexitube.dynamics.linearise), with the
     inflow and loads at their final, steady values (:func:`steady`); a ring or periodic
-    tube with its circulating flow (:func:`_analysis_state`)."""
+    tube with its circulating flow (:func:`_analysis_state`). Modes above the band the
+    grid resolves (``resolved`` false, listed last) do not decide the verdict; one that
+    grows is mentioned in it (docs/theory/discretisation.md §9)."""
+    from flexitube.dynamics.linearise import resolved
+
     sys = system(steady(case))
     state, lin, lam, shapes = _spectrum(case, sys)
     rows = []
@@ -557,9 +563,13 @@ def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
             "damping_ratio": float(-value.real / mag) if mag > 0 else 0.0,
             "kind": "static" if static else "oscillatory",
             "motion": _motion(sys, state, *_unflatten(sys, lin, shapes[:, j])),
+            "resolved": bool(resolved(lin, value)),
         })
-    k = int(np.argmax(lam.real))
-    worst = lam[k]
+    # the verdict: the modes in the band the grid resolves (docs/theory/discretisation.md §9)
+    res = resolved(lin, lam)
+    inside = lam[res]
+    k = int(np.argmax(inside.real))
+    worst = inside[k]
     tol = 1e-9 * max(1.0, float(np.max(np.abs(lam))))
     stable = bool(worst.real <= tol)
     if stable:
@@ -570,6 +580,12 @@ def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
     else:
         verdict = (f"unstable by flutter at {abs(worst.imag) / 2 / np.pi:.4g} Hz, growth rate "
                    f"{worst.real:.4g} 1/s")
+    outside = lam[~res]
+    if outside.size and outside.real.max() > tol:
+        w = outside[int(np.argmax(outside.real))]
+        verdict += (f"; a mode above the resolved band ({abs(w.imag) / 2 / np.pi:.4g} Hz > "
+                    f"{lin.omega_resolved / 2 / np.pi:.4g} Hz) grows at {w.real:.3g} 1/s "
+                    "(its damping is a discretisation error: refine to resolve it)")
     return ModesResult(case.name, rows, stable, verdict)
 
 
@@ -644,7 +660,9 @@ class CriticalResult:
     ``param`` (dotted key), ``value`` (its unit; None if stable over the interval),
     ``unit``, ``kind`` ("flutter" | "divergence" | None), ``frequency_hz`` of the critical
     mode, ``interval`` searched, ``dimensionless`` (Païdoussis' u and β at the critical flow
-    speed, when ``param`` is fluid.speed), ``message`` (one line).
+    speed, when ``param`` is fluid.speed), ``message`` (one line), ``warnings`` (one line
+    each: e.g. a mode above the band the grid resolves that grows before the critical value,
+    docs/theory/discretisation.md §9).
     """
 
     param: str
@@ -655,6 +673,7 @@ class CriticalResult:
     interval: list
     dimensionless: dict
     message: str
+    warnings: list = dataclasses.field(default_factory=list)
 
     def to_dict(self) -> dict:
         """JSON-friendly dict."""
@@ -683,6 +702,7 @@ def critical_value(case: Case, key: str | None = None, *, low: float | None = No
     given, the interval is doubled from max(2 × the case value, 1) until stability is lost
     (at most 6 doublings).
     """
+    from flexitube.dynamics.bloch import ELEMENTS_PER_WAVELENGTH
     from flexitube.dynamics.linearise import SteadyStates, critical_parameter
 
     key = key or case.critical.param
@@ -728,5 +748,14 @@ def critical_value(case: Case, key: str | None = None, *, low: float | None = No
         groups = {"u": g["u"], "beta": g["beta"]}
     what = f"flutter at {freq:.4g} Hz" if kind == "flutter" else "divergence"
     extra = f" (u = {groups['u']:.4g}, β = {groups['beta']:.3g})" if groups else ""
+    warnings = []
+    if found.unresolved is not None:
+        x_u, g_u, w_u = found.unresolved
+        warnings.append(
+            f"a mode above the band this grid resolves ({w_u / (2 * np.pi):.4g} Hz; "
+            f"fewer than {ELEMENTS_PER_WAVELENGTH} elements per wavelength) grows at "
+            f"{g_u:.3g} 1/s from {key} = {x_u:.4g}{u}: its damping is a discretisation "
+            "error, not physics (docs/theory/discretisation.md §9); refine "
+            "discretisation.elements to resolve it")
     return CriticalResult(key, float(xc), unit, kind, float(freq), [lo, float(b)], groups,
-                          f"critical {key} = {xc:.6g}{u}: {what}{extra}{tail}")
+                          f"critical {key} = {xc:.6g}{u}: {what}{extra}{tail}", warnings)

@@ -267,6 +267,8 @@ def critical(
         typer.echo(json.dumps(result.to_dict(), indent=2, allow_nan=True, ensure_ascii=False))
         return
     typer.echo(result.message)
+    for warning in result.warnings:
+        typer.echo(f"warning: {warning}", err=True)
 
 
 def demo(

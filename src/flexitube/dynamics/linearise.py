@@ -50,13 +50,16 @@ class LinearSystem:
     coordinates, ``G`` (one row per fluid element); ``free`` is the index of each free
     coordinate in the flat (r (n_nodes × 3), θ (N × 3), χ (n_nodes)) vector (SI per
     coordinate: m, rad, m³). Reduced (dense, computed when first used) in the coordinates y
-    of x = Z y: ``Z`` (orthonormal null-space basis of G), ``M``, ``C``, ``K``."""
+    of x = Z y: ``Z`` (orthonormal null-space basis of G), ``M``, ``C``, ``K``.
+    ``omega_resolved`` (rad/s): the top of the band of frequencies the grid resolves
+    (:func:`flexitube.dynamics.bloch.resolved_frequency`; ∞ when not known)."""
 
     M_full: sp.csr_matrix
     C_full: sp.csr_matrix
     K_full: sp.csr_matrix
     G: sp.csr_matrix
     free: np.ndarray
+    omega_resolved: float = np.inf
 
     @cached_property
     def Z(self) -> np.ndarray:
@@ -127,7 +130,10 @@ def linear_system(sys: TubeSystem, blocks) -> LinearSystem:
     M = Hd[:, yd]
     C = Hd[:, y] - Hy[:, yd]
     G = H[mu][:, y]
-    return LinearSystem(M.tocsr(), C.tocsr(), K.tocsr(), G.tocsr(), flat)
+    from flexitube.dynamics.bloch import resolved_frequency, symbol
+
+    w_res = resolved_frequency(symbol(sys, blocks))
+    return LinearSystem(M.tocsr(), C.tocsr(), K.tocsr(), G.tocsr(), flat, w_res)
 
 
 def linearise(sys: TubeSystem, state, *, flux: float | None = None) -> LinearSystem:
@@ -241,10 +247,13 @@ def spectrum(lin: LinearSystem, *, vectors: bool = False):
 @dataclasses.dataclass
 class Modes:
     """Eigenvalues ``lam`` (1/s; growth = Re λ, angular frequency = Im λ; sorted by |Im λ|,
-    only Im λ ≥ 0 kept) and mode shapes ``shapes`` (reduced coordinates × modes)."""
+    only Im λ ≥ 0 kept), mode shapes ``shapes`` (reduced coordinates × modes) and
+    ``resolved`` (bool per mode: |Im λ| within the band the grid resolves,
+    :attr:`LinearSystem.omega_resolved`)."""
 
     lam: np.ndarray
     shapes: np.ndarray
+    resolved: np.ndarray | None = None
 
 
 def _keep(lam, max_frequency):
@@ -252,6 +261,12 @@ def _keep(lam, max_frequency):
     if max_frequency is not None:
         ok &= np.abs(lam) <= max_frequency
     return ok & (lam.imag >= -1e-9 * np.maximum(1.0, np.abs(lam)))
+
+
+def resolved(lin: LinearSystem, lam) -> np.ndarray:
+    """Which eigenvalues ``lam`` lie in the band the grid resolves: |Im λ| ≤
+    ``lin.omega_resolved`` (non-oscillatory ones always do)."""
+    return np.abs(np.asarray(lam).imag) <= lin.omega_resolved
 
 
 def modes(lin: LinearSystem, *, max_frequency: float | None = None) -> Modes:
@@ -262,14 +277,21 @@ def modes(lin: LinearSystem, *, max_frequency: float | None = None) -> Modes:
     ok = _keep(lam, max_frequency)
     lam, X = lam[ok], X[:, ok]
     order = np.argsort(np.abs(lam.imag) + 1e-12 * np.abs(lam.real), kind="stable")
-    return Modes(lam[order], lin.Z.T @ X[:, order])
+    lam = lam[order]
+    return Modes(lam, lin.Z.T @ X[:, order], resolved(lin, lam))
 
 
-def growth_rate(lin: LinearSystem, *, max_frequency: float | None = None):
-    """(max Re λ, |Im λ| of that mode) over the finite spectrum, 1/s and rad/s
-    (eigenvalues only)."""
+def growth_rate(lin: LinearSystem, *, max_frequency: float | None = None,
+                resolved_only: bool = True):
+    """(max Re λ, |Im λ| of that mode) over the finite spectrum, 1/s and rad/s (eigenvalues
+    only), over the modes the grid resolves (``resolved_only``, default: |Im λ| ≤
+    ``lin.omega_resolved``; docs/theory/discretisation.md §9) and below
+    ``max_frequency`` (rad/s) if given."""
     lam, _, _ = spectrum(lin)
-    lam = lam[_keep(lam, max_frequency)]
+    keep = _keep(lam, max_frequency)
+    if resolved_only:
+        keep &= resolved(lin, lam)
+    lam = lam[keep]
     k = int(np.argmax(lam.real))
     return float(lam.real[k]), float(abs(lam.imag[k]))
 
@@ -332,11 +354,14 @@ def perturbed_state(sys: TubeSystem, eq_state: State, lin: LinearSystem, vector,
 @dataclasses.dataclass
 class Critical:
     """Critical value ``value`` of a parameter, loss ``kind`` ('flutter' or 'divergence')
-    and the angular frequency ``frequency`` (rad/s) of the critical mode."""
+    and the angular frequency ``frequency`` (rad/s) of the critical mode; ``unresolved``:
+    (value, growth rate 1/s, angular frequency rad/s) of the first scanned value up to the
+    critical one at which a mode outside the resolved band grew, or ``None``."""
 
     value: float
     kind: str
     frequency: float
+    unresolved: tuple | None = None
 
 
 class SteadyStates:
@@ -372,7 +397,8 @@ ATOL, RTOL = 1e-9, 1e-10
 def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
                        xtol: float = 1e-6, max_frequency: float | None = None,
                        equilibrium_steps: int = 1, metric: str = "growth",
-                       states: SteadyStates | None = None) -> Critical | None:
+                       states: SteadyStates | None = None,
+                       resolved_only: bool = True) -> Critical | None:
     """First value from ``lo`` towards ``hi`` (either order) where the discrete system
     ``make_system(value)`` loses
     stability: ``n_scan`` equally spaced values, then the crossing located to ``xtol`` by
@@ -383,7 +409,12 @@ def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
     stiffness crosses 0 (divergence of conservative, e.g. supported, tubes — robust where the
     spectrum is neutral below the threshold). Returns ``None`` if stable over the whole
     interval, ``lo`` itself if already unstable there. ``states``: a :class:`SteadyStates` of
-    the same ``make_system`` to share warm starts with earlier searches."""
+    the same ``make_system`` to share warm starts with earlier searches.
+
+    ``resolved_only`` (default): only the modes in the band the grid resolves decide
+    (:func:`resolved`; above it the damping rates are discretisation errors and can have
+    either sign, docs/theory/discretisation.md §9); unresolved modes that grow at a scanned
+    value are reported in :attr:`Critical.unresolved`."""
     from flexitube.stability.critical import stability_map
 
     states = SteadyStates(make_system, equilibrium_steps) if states is None else states
@@ -391,8 +422,11 @@ def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
     # stability_map scans upwards: t ∈ [0, 1] runs from lo to hi, whichever is larger
     width = hi - lo
 
+    unresolved = {}  # value → (growth, frequency) of the fastest growing unresolved mode
+
     def omega(t):
-        s, e = states.eq(lo + t * width)
+        x = lo + t * width
+        s, e = states.eq(x)
         lin = linearise(s, e)
         if metric == "stiffness":
             return np.array([1j * stiffness_margin(lin)])  # Im ω = κ_min
@@ -400,6 +434,13 @@ def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
         ok = np.isfinite(lam)
         if max_frequency is not None:
             ok &= np.abs(lam) <= max_frequency
+        if resolved_only:
+            res = resolved(lin, lam)
+            out = lam[ok & ~res]
+            if out.size and out.real.max() > ATOL + RTOL * np.abs(out).max():
+                j = int(np.argmax(out.real))
+                unresolved[x] = (float(out[j].real), float(abs(out[j].imag)))
+            ok &= res
         return -1j * lam[ok]  # e^{λt} = e^{iωt}: stable iff Im ω = −Re λ ≥ 0
 
     if width == 0:
@@ -409,7 +450,11 @@ def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
                         first_only=True)
     if res.u_cr is None:
         return None
-    return Critical(lo + float(res.u_cr) * width, res.kind, float(res.omega_cr))
+    xc = lo + float(res.u_cr) * width
+    before = {x: v for x, v in unresolved.items() if (x - xc) * width <= 0}
+    first = min(before, key=lambda x: (x - lo) * np.sign(width)) if before else None
+    return Critical(xc, res.kind, float(res.omega_cr),
+                    None if first is None else (first, *before[first]))
 
 
 def critical_flow_speed(sys: TubeSystem, u_max: float, *, u_min: float = 0.0, **kw):
