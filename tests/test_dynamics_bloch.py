@@ -102,12 +102,14 @@ def test_long_waves_converge_at_second_order():
 
 
 def test_resolved_band_is_the_bending_branch_at_eight_elements_per_wavelength():
+    # the band is a property of the grid: the tube at rest (the linearisation uses the
+    # symbol without flow, so that the Doppler shift of the waves does not move it)
     tube = slender()
     for N in (16, 64):
-        s, sym = discrete_symbol(tube, N, 1.0, 3.8, 0.0)
+        s, sym = discrete_symbol(tube, N, 1.0, 0.0, 0.0)
         w_res = resolved_frequency(sym)
         k_res = 2 * np.pi / (ELEMENTS_PER_WAVELENGTH * float(s.ds))
-        cont = continuum_dispersion(tube, BaseState(3.8), [k_res], "transverse").omega[0]
+        cont = continuum_dispersion(tube, BaseState(0.0), [k_res], "transverse").omega[0]
         # the discrete bending wave at 8 elements per wavelength is within a few % of the
-        # continuum's slower transverse branch (its O((kΔs)²) error)
+        # continuum's (its O((kΔs)²) error)
         assert abs(w_res / np.min(np.abs(cont.real)) - 1) < 0.05, (N, w_res)

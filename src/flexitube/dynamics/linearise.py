@@ -119,9 +119,13 @@ def _coordinates(sys: TubeSystem):
     return y, yd, mu, flat[order]
 
 
-def linear_system(sys: TubeSystem, blocks) -> LinearSystem:
+def linear_system(sys: TubeSystem, blocks, rest_blocks=None) -> LinearSystem:
     """:class:`LinearSystem` from the Jacobian blocks of
-    :func:`~flexitube.dynamics.derivatives.residual_and_jacobian` (module docstring)."""
+    :func:`~flexitube.dynamics.derivatives.residual_and_jacobian` (module docstring);
+    ``rest_blocks``, the blocks of the same state without flow (default ``blocks``), give
+    the band of frequencies the grid resolves: that of the tube at rest, so that the
+    Doppler shift of the waves by the flow does not move it
+    (:func:`flexitube.dynamics.bloch.resolved_frequency`)."""
     H = dv.assemble(blocks, sys.cyclic)
     y, yd, mu, flat = _coordinates(sys)
     Hy = H[y]
@@ -132,7 +136,7 @@ def linear_system(sys: TubeSystem, blocks) -> LinearSystem:
     G = H[mu][:, y]
     from flexitube.dynamics.bloch import resolved_frequency, symbol
 
-    w_res = resolved_frequency(symbol(sys, blocks))
+    w_res = resolved_frequency(symbol(sys, blocks if rest_blocks is None else rest_blocks))
     return LinearSystem(M.tocsr(), C.tocsr(), K.tocsr(), G.tocsr(), flat, w_res)
 
 
@@ -143,15 +147,20 @@ def linearise(sys: TubeSystem, state, *, flux: float | None = None) -> LinearSys
     it is. Units: SI per coordinate (m, rad, m³)."""
     from flexitube.dynamics.equilibrium import Equilibrium
 
+    blocks = None
     if isinstance(state, Equilibrium):
         if state.jacobian is not None and flux is None:
-            return linear_system(sys, state.jacobian)
+            blocks = state.jacobian
         flux = state.flux if flux is None else flux
         state = state.state
     if flux is None:
         flux = _flux_of(sys, state)
-    _, blocks = dv.residual_and_jacobian(sys, state.config, state.mu, float(flux), 0.0)
-    return linear_system(sys, blocks)
+    if blocks is None:
+        _, blocks = dv.residual_and_jacobian(sys, state.config, state.mu, float(flux), 0.0)
+    rest = None
+    if float(flux) != 0.0:
+        _, rest = dv.residual_and_jacobian(sys, state.config, state.mu, 0.0, 0.0)
+    return linear_system(sys, blocks, rest)
 
 
 # --------------------------------------------------------------------------- spectra
