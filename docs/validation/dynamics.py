@@ -64,6 +64,40 @@ def _pressurised_hose_rows():
                  abs(w), "geometric model (Chebyshev)")]
 
 
+def _convergence_rows():
+    """Clamped–free garden hose (1 m, radii 8/11 mm, E = 5 MPa, water) at four mass ratios:
+    the discrete critical flow speed at N = 20 … 320 against the continuous geometric model
+    of the same tube (Chebyshev collocation, degree 30), judged on the resolved modes
+    (docs/theory/discretisation.md §9); the last column is the observed order."""
+    from flexitube.dynamics import Inflow, tube_system
+    from flexitube.dynamics.linearise import critical_parameter
+    from flexitube.model import Tube
+    from flexitube.stability.critical import stability_map
+    from flexitube.stability.geometric import spectrum_function
+
+    r_in, r_out = 0.008, 0.011
+    M = 1000.0 * np.pi * r_in**2
+    rows = []
+    for beta in (0.12, 0.35, 0.5, 0.8):
+        rho_wall = M * (1 - beta) / (beta * np.pi * (r_out**2 - r_in**2))
+        tube = Tube.hollow_circular(inner_radius=r_in, outer_radius=r_out,
+                                    youngs_modulus=5e6, wall_density=rho_wall,
+                                    fluid_density=1000.0)
+        ref = stability_map(spectrum_function(tube, 1.0, "clamped-free", resolution=30), 8.0,
+                            u_min=1.0, du=0.5, xtol=1e-10, first_only=True).u_cr
+        prev = None
+        for N in (20, 40, 80, 160, 320):
+            s0 = tube_system(tube, 1.0, N, inflow=Inflow.constant_speed(1.0))
+            c = critical_parameter(lambda U, s0=s0: s0.replace(inflow_factor=U), 0.95 * ref,
+                                   1.01 * ref, n_scan=2, xtol=1e-10)
+            err = c.value - ref
+            order = "" if prev is None else f"order {np.log2(prev / err):.2f}"
+            prev = err
+            rows.append(_row(f"hose U_cr (m/s), β = {beta}, N = {N}", c.value, ref,
+                             f"geometric model, Chebyshev; {order}"))
+    return rows
+
+
 def section() -> str:
     from flexitube.dynamics import (
         Inflow,
@@ -116,7 +150,7 @@ def section() -> str:
     c = critical_parameter(lambda u: s0.with_flow_speed(u / np.sqrt(0.1)), 0.95 * np.pi,
                            1.05 * np.pi, n_scan=2, xtol=1e-5, metric="stiffness")
     rows.append(_row("pinned–pinned divergence u (N = 24)", c.value, np.pi, "validation.md §2"))
-    rows += _periodic_growth_rows() + _pressurised_hose_rows()
+    rows += _periodic_growth_rows() + _pressurised_hose_rows() + _convergence_rows()
     head = [
         "## Nonlinear discrete model (flexitube.dynamics)",
         "",
@@ -124,8 +158,9 @@ def section() -> str:
         "classical limit by stiff shear/axial strain (S = 1e6–1e7 EI/L²) and rotary inertia "
         "1e-6 m L². The last three rows compare with the continuous geometric model: the "
         "growth rate of a flowing periodic tube (classical limit, and with shear and rotary "
-        "inertia) and a pressurised hose with a changing cross-section. Errors are "
-        "discretisation errors O(Δs²).",
+        "inertia) and a pressurised hose with a changing cross-section; then the convergence "
+        "of the critical flow speed of a slender hose (L/r = 91) to the continuous model of "
+        "the same tube at four mass ratios. Errors are discretisation errors O(Δs²).",
         "",
         "| quantity | computed | reference | rel. error | source |",
         "|---|---|---|---|---|",
