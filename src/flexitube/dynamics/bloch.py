@@ -16,9 +16,12 @@ dispersion`, e^{i(ks − ωt)}: λ = −iω), for every k up to the grid's Nyqui
 π/Δs (k = κ + 2πj/P, j = 0..b−1).
 
 :func:`resolved_frequency` is the angular frequency of the slowest branch (the bending
-wave) at ``ELEMENTS_PER_WAVELENGTH`` elements per wavelength: the linear analyses judge
-stability on the modes below it (resolved) and report the others (their frequencies and,
-above all, their small damping rates are discretisation errors).
+wave) at ``ELEMENTS_PER_WAVELENGTH`` elements per wavelength. :func:`stability_band` is the
+band in which the linear analyses judge stability: the resolved waves, and every wave well
+below the shear cutoff ω_c of the second (Timoshenko) spectrum (:func:`shear_cutoff`), whose
+damping sign the grid gets right even where it does not resolve the wave; the modes above
+it are reported, not judged (the small damping rates of near-cutoff modes of a slender tube
+are discretisation errors of either sign until the grid resolves them).
 """
 
 from __future__ import annotations
@@ -96,6 +99,28 @@ def dispersion(sym: Symbol, k) -> list[np.ndarray]:
     of the super-lattice wavenumber κ = k (mod 2π/P) (with b = 2 cells per super-cell the
     branches of k and k ± π/Δs come together)."""
     return [sym.eigenvalues(float(kk)) for kk in np.atleast_1d(k)]
+
+
+#: Waves below this fraction of the shear cutoff are judged even where the grid does not
+#: resolve them (the spurious near-cutoff modes of the open hose lie at 0.73-0.8 ω_c).
+CUTOFF_FRACTION = 0.5
+
+
+def shear_cutoff(tube) -> float:
+    """The cutoff ω_c = min_i (k'GA_i / 𝕀_i)^{1/2} (rad/s), i the two lateral axes, of the
+    second spectrum of a Timoshenko tube (the rotary wave at k → 0 of the discrete model,
+    whose rotary inertia is the wall's ``rotary_inertia``; ∞ without rotary inertia)."""
+    S = np.asarray(tube.shear_stiffness, dtype=float)[1:]
+    J = np.asarray(tube.rotary_inertia, dtype=float)[1:]
+    with np.errstate(divide="ignore"):
+        return float(np.min(np.sqrt(S / J)))
+
+
+def stability_band(sym: Symbol, tube) -> float:
+    """Top (rad/s) of the band in which stability is judged: the larger of
+    :func:`resolved_frequency` and ``CUTOFF_FRACTION`` × :func:`shear_cutoff` (module
+    docstring; docs/theory/discretisation.md §9)."""
+    return max(resolved_frequency(sym), CUTOFF_FRACTION * shear_cutoff(tube))
 
 
 def resolved_frequency(sym: Symbol, elements: float = ELEMENTS_PER_WAVELENGTH) -> float:

@@ -51,8 +51,8 @@ class LinearSystem:
     coordinate in the flat (r (n_nodes × 3), θ (N × 3), χ (n_nodes)) vector (SI per
     coordinate: m, rad, m³). Reduced (dense, computed when first used) in the coordinates y
     of x = Z y: ``Z`` (orthonormal null-space basis of G), ``M``, ``C``, ``K``.
-    ``omega_resolved`` (rad/s): the top of the band of frequencies the grid resolves
-    (:func:`flexitube.dynamics.bloch.resolved_frequency`; ∞ when not known)."""
+    ``omega_resolved`` (rad/s): the top of the band in which the grid decides stability
+    (:func:`flexitube.dynamics.bloch.stability_band`; ∞ when not known)."""
 
     M_full: sp.csr_matrix
     C_full: sp.csr_matrix
@@ -123,9 +123,9 @@ def linear_system(sys: TubeSystem, blocks, rest_blocks=None) -> LinearSystem:
     """:class:`LinearSystem` from the Jacobian blocks of
     :func:`~flexitube.dynamics.derivatives.residual_and_jacobian` (module docstring);
     ``rest_blocks``, the blocks of the same state without flow (default ``blocks``), give
-    the band of frequencies the grid resolves: that of the tube at rest, so that the
+    the band in which the grid decides stability: from the tube at rest, so that the
     Doppler shift of the waves by the flow does not move it
-    (:func:`flexitube.dynamics.bloch.resolved_frequency`)."""
+    (:func:`flexitube.dynamics.bloch.stability_band`)."""
     H = dv.assemble(blocks, sys.cyclic)
     y, yd, mu, flat = _coordinates(sys)
     Hy = H[y]
@@ -134,9 +134,10 @@ def linear_system(sys: TubeSystem, blocks, rest_blocks=None) -> LinearSystem:
     M = Hd[:, yd]
     C = Hd[:, y] - Hy[:, yd]
     G = H[mu][:, y]
-    from flexitube.dynamics.bloch import resolved_frequency, symbol
+    from flexitube.dynamics.bloch import stability_band, symbol
 
-    w_res = resolved_frequency(symbol(sys, blocks if rest_blocks is None else rest_blocks))
+    w_res = stability_band(symbol(sys, blocks if rest_blocks is None else rest_blocks),
+                           sys.tube)
     return LinearSystem(M.tocsr(), C.tocsr(), K.tocsr(), G.tocsr(), flat, w_res)
 
 
@@ -273,8 +274,8 @@ def _keep(lam, max_frequency):
 
 
 def resolved(lin: LinearSystem, lam) -> np.ndarray:
-    """Which eigenvalues ``lam`` lie in the band the grid resolves: |Im λ| ≤
-    ``lin.omega_resolved`` (non-oscillatory ones always do)."""
+    """Which eigenvalues ``lam`` lie in the band in which the grid decides stability
+    ("resolved"): |Im λ| ≤ ``lin.omega_resolved`` (non-oscillatory ones always do)."""
     return np.abs(np.asarray(lam).imag) <= lin.omega_resolved
 
 
