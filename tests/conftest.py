@@ -1,9 +1,19 @@
-"""Test configuration: float64 everywhere, strict dtype promotion in JAX."""
+"""Test configuration: float64 everywhere, strict dtype promotion in JAX, fast compiles."""
 
 import gc
+import os
 
-import jax
-import pytest
+# Most of the suite's time is XLA compiling each tube structure's functions (a few per test
+# module), little is running them: LLVM's optimisation level 0 compiles ~35 % faster, and
+# the code it makes computes the same operations (no fast-math at any level; results agree to rounding). Set before
+# JAX starts its backend; subprocesses of the CLI tests inherit it. Users' runs keep XLA's
+# default level.
+if "--xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "")
+                               + " --xla_backend_optimization_level=0").strip()
+
+import jax  # noqa: E402
+import pytest  # noqa: E402
 
 import flexitube  # noqa: F401  (enables x64)
 

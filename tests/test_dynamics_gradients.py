@@ -29,10 +29,11 @@ def test_grad_of_tip_deflection_after_a_run_with_respect_to_youngs_modulus():
                             shear_stiffness=s0.tube.shear_stiffness * (E / E0))
         return run_steps(s0.replace(tube=t), integ, st0, 20).config.r[-1, 2]
 
-    g = float(jax.jit(jax.grad(tip))(E0))
-    f = jax.jit(tip)
+    # one compiled program gives the values for the differences too
+    f = jax.jit(jax.value_and_grad(tip))
+    g = float(f(E0)[1])
     h = 1e-3
-    fd = float((f(E0 * (1 + h)) - f(E0 * (1 - h))) / (2 * h * E0))
+    fd = float((f(E0 * (1 + h))[0] - f(E0 * (1 - h))[0]) / (2 * h * E0))
     # central differences: truncation O(h²) ~ 1e-6 relative, Newton noise tol/h ~ 1e-10
     assert abs(g / fd - 1) < 1e-5, (g, fd)
 
@@ -46,13 +47,14 @@ def test_grad_of_growth_rate_with_respect_to_flow_speed():
     def growth(U):
         return least_stable_eigenvalue(s0.replace(inflow_factor=U), max_frequency=500.0)[0]
 
-    def growth_np(U):
+    def growth_np(U):  # every mode below max_frequency, as least_stable_eigenvalue
         s = s0.replace(inflow_factor=U)
-        return growth_rate(linearise(s, equilibrium(s)), max_frequency=500.0)[0]
+        return growth_rate(linearise(s, equilibrium(s)), max_frequency=500.0,
+                           resolved_only=False)[0]
 
     U0, h = 5.0, 1e-4
-    assert abs(float(jax.jit(growth)(U0)) - growth_np(U0)) < 1e-9 * abs(growth_np(U0))
-    d = float(jax.jit(jax.grad(growth))(U0))
+    value, d = (float(x) for x in jax.jit(jax.value_and_grad(growth))(U0))
+    assert abs(value - growth_np(U0)) < 1e-9 * abs(growth_np(U0))
     fd = (growth_np(U0 + h) - growth_np(U0 - h)) / (2 * h)
     # central differences of a smooth simple eigenvalue: O(h²) ~ 1e-8 relative
     assert d > 0 and abs(d / fd - 1) < 1e-6, (d, fd)
