@@ -8,7 +8,6 @@ the linearisation of :mod:`flexitube.dynamics` judged on the modes its grid reso
 (docs/theory/discretisation.md §9)."""
 
 import numpy as np
-import pytest
 
 from flexitube.dynamics import (
     ImplicitMidpoint,
@@ -50,19 +49,23 @@ def discrete_critical(tube, N, near):
     return crit.value
 
 
-@pytest.mark.parametrize("beta,grids", [(0.12, (20, 40, 80)), (0.35, (20, 40, 80, 160)),
-                                        (0.5, (20, 40, 80)), (0.8, (20, 40, 80))])
-def test_critical_speed_converges_to_the_continuum_at_second_order(beta, grids):
-    tube = hose(beta)
-    U_ref = continuum_critical(tube)
-    err = np.array([discrete_critical(tube, N, U_ref) - U_ref for N in grids]) / U_ref
-    # monotone: one sign, shrinking; second order: halving Δs divides the error by ≈ 4
-    # (measured 4.1–5.4 on these grids; the O(Δs⁴) term has the same sign)
-    assert np.all(err < 0) and np.all(np.abs(err[1:]) < np.abs(err[:-1])), err
-    order = np.log2(err[:-1] / err[1:])
-    assert np.all(order > 1.9), (err, order)
-    if 160 in grids:
-        assert abs(err[-1]) < 2e-3, err  # within 0.2 % at N = 160 (measured 1.0e-4)
+GRIDS = {0.12: (20, 40, 80), 0.35: (20, 40, 80, 160), 0.5: (20, 40, 80), 0.8: (20, 40, 80)}
+
+
+def test_critical_speed_converges_to_the_continuum_at_second_order():
+    # one test for the four mass ratios: the grids are the structures, the mass ratio is
+    # data, so each N compiles once for all of them
+    for beta, grids in GRIDS.items():
+        tube = hose(beta)
+        U_ref = continuum_critical(tube)
+        err = np.array([discrete_critical(tube, N, U_ref) - U_ref for N in grids]) / U_ref
+        # monotone: one sign, shrinking; second order: halving Δs divides the error by ≈ 4
+        # (measured 4.1–5.4 on these grids; the O(Δs⁴) term has the same sign)
+        assert np.all(err < 0) and np.all(np.abs(err[1:]) < np.abs(err[:-1])), (beta, err)
+        order = np.log2(err[:-1] / err[1:])
+        assert np.all(order > 1.9), (beta, err, order)
+        if 160 in grids:
+            assert abs(err[-1]) < 2e-3, (beta, err)  # within 0.2 % at N = 160 (1.0e-4)
 
 
 def test_time_runs_decay_below_and_grow_above_the_critical_speed():

@@ -36,8 +36,8 @@ def test_ensemble_members_equal_their_own_runs():
 
 
 def test_ensemble_refuses_mixed_structures():
+    # refused before anything is compiled: the states need not even match the systems
     a = tube_system(hose(5e6), 0.5, 6, inflow=Inflow.constant_speed(1.0))
     b = tube_system(hose(5e6), 0.5, 8, inflow=Inflow.constant_speed(1.0))
     with pytest.raises(ParameterError, match="one structure"):
-        simulate_ensemble([a, b], ImplicitMidpoint(1e-3), [initial_state(a), initial_state(b)],
-                          t1=0.01)
+        simulate_ensemble([a, b], ImplicitMidpoint(1e-3), [None, None], t1=0.01)
