@@ -160,7 +160,7 @@ def main():
             script = tmp / "ensemble.py"
             script.write_text(ENSEMBLE)
             for B in sorted({4, 16, a.members}):
-                med, mn, tail = timed([sys.executable, script, EXAMPLE, B, 1.0], env, tmp, 1)
+                med, mn, tail = timed([sys.executable, script, EXAMPLE, str(B), "1.0"], env, tmp, 1)
                 report(f"ensemble of {B} hoses (N = 40, 1 s simulated) vs one", med, mn,
                        tail, a.src)
 

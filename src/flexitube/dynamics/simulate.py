@@ -126,18 +126,9 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, last_steps, t_start, n_fr
                 return advance(c)
             # one copy of the step in the compiled graph (compile time, −25–35 %): the
             # frame's μ_k and inlet half-work come from the loop's first iteration
-            def stalled(cc):
-                # a state that is no longer finite stays as it is: stepping it would only
-                # spend every Newton iteration on overflowing numbers (the run is reported
-                # diverged at the frame)
-                return cc, (cc[0].mu, jnp.zeros(()), _no_event()), (jnp.zeros((), int),
-                                                                    jnp.zeros((), bool))
-
             def inner(i, acc):
                 cc, it_max, fails, ev_, mu0, half0 = acc
-                finite = jnp.isfinite(cc[0].config.r).all() & jnp.isfinite(cc[0].config.q).all()
-                cc2, (mu, half, ev2), (it2, ok2) = jax.lax.cond(
-                    finite, lambda cc: _one_step(sys, integ, cc, watch), stalled, cc)
+                cc2, (mu, half, ev2), (it2, ok2) = _one_step(sys, integ, cc, watch)
                 first = i == 0
                 return (cc2, jnp.maximum(it_max, it2), fails + (~ok2), _merge_event(ev_, ev2),
                         jnp.where(first, mu, mu0), jnp.where(first, half, half0))
@@ -145,6 +136,11 @@ def _run_chunk(sys, integ, carry, n_valid, save_every, last_steps, t_start, n_fr
             init = (c, jnp.zeros((), int), jnp.zeros((), int), _no_event(), c[0].mu,
                     jnp.zeros(()))
             trips = jnp.where(k == n_valid - 1, last_steps, save_every)
+            # a state that is no longer finite is not stepped on: its steps would only spend
+            # every Newton iteration on overflowing numbers (the run is reported diverged
+            # from the frames; a check per frame, not per step, costs nothing measurable)
+            finite = jnp.isfinite(c[0].config.r).all() & jnp.isfinite(c[0].config.q).all()
+            trips = jnp.where(finite, trips, 0)
             c2, it, fails, ev, mu, half = jax.lax.fori_loop(0, trips, inner, init)
             return c2, mu, half, it, fails, ev
 
