@@ -5,9 +5,9 @@ import os
 
 # Most of the suite's time is XLA compiling each tube structure's functions (a few per test
 # module), little is running them: LLVM's optimisation level 0 compiles ~35 % faster, and
-# the code it makes computes the same operations (no fast-math at any level; results agree to rounding). Set before
-# JAX starts its backend; subprocesses of the CLI tests inherit it. Users' runs keep XLA's
-# default level.
+# its code computes the same operations (no fast-math at any level; results agree to
+# rounding). Set before JAX starts its backend; subprocesses of the CLI tests inherit it.
+# Users' runs keep XLA's default level.
 if "--xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = (os.environ.get("XLA_FLAGS", "")
                                + " --xla_backend_optimization_level=0").strip()
