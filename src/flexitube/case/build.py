@@ -493,13 +493,12 @@ def _analysis_state(case: Case, sys):
     return state
 
 
-def _least_stable_first(lam: np.ndarray, inside=None) -> np.ndarray:
+def _least_stable_first(lam: np.ndarray, inside: np.ndarray) -> np.ndarray:
     """Order of the eigenvalues ``lam`` (1/s): those in the resolved band (``inside``, bool)
     first, then largest growth rate first (|Re λ| below 1e-8 |λ| counted as 0: round-off of
     conservative systems), then by frequency."""
     growth = np.where(np.abs(lam.real) > 1e-8 * np.maximum(1.0, np.abs(lam)), lam.real, 0.0)
-    inside = np.ones(len(lam), bool) if inside is None else np.asarray(inside)
-    return np.lexsort((np.abs(lam.imag), -growth, ~inside))
+    return np.lexsort((np.abs(lam.imag), -growth, ~np.asarray(inside)))
 
 
 def _spectrum(case: Case, sys):
