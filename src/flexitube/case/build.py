@@ -502,7 +502,8 @@ def _least_stable_first(lam: np.ndarray, inside: np.ndarray) -> np.ndarray:
 
 
 def _spectrum(case: Case, sys):
-    """(equilibrium state, LinearSystem, eigenvalues and mode shapes least stable first)."""
+    """(equilibrium state, LinearSystem, eigenvalues and eigenvectors (free coordinates x,
+    :class:`~flexitube.dynamics.linearise.LinearSystem`) least stable first)."""
     from flexitube.dynamics.linearise import linearise, modes, resolved
 
     state = _analysis_state(case, sys)
@@ -510,14 +511,15 @@ def _spectrum(case: Case, sys):
     md = modes(lin)
     lam = np.asarray(md.lam)
     order = _least_stable_first(lam, resolved(lin, lam))
-    return state, lin, lam[order], np.asarray(md.shapes)[:, order]
+    return state, lin, lam[order], np.asarray(md.vectors)[:, order]
 
 
-def _unflatten(sys, lin, v):
-    """Node displacements (n_nodes, 3) and element rotations (N, 3) of the reduced vector v."""
+def _unflatten(sys, lin, x):
+    """Node displacements (n_nodes, 3) and element rotations (N, 3) of the vector x of free
+    coordinates."""
     nn, N = sys.n_nodes, sys.n_elements
     full = np.zeros(3 * nn + 3 * N + nn, dtype=complex)
-    full[lin.free] = lin.Z @ v
+    full[lin.free] = x
     return full[: 3 * nn].reshape(nn, 3), full[3 * nn: 3 * nn + 3 * N].reshape(N, 3)
 
 
@@ -623,9 +625,9 @@ def mode_state(case: Case, sys=None) -> ModeState:
     if k > len(lam):
         raise ParameterError("initial.mode", f"must be <= {len(lam)} (the number of modes "
                              "of this discretisation)", k)
-    v = shapes[:, k - 1]
+    v = lin.Z.T @ shapes[:, k - 1]  # reduced coordinates, as perturbed_state takes them
     v = v / np.abs(v).max()  # as perturbed_state normalises it
-    dr, dtheta = _unflatten(sys, lin, v)
+    dr, dtheta = _unflatten(sys, lin, lin.Z @ v)
     if _motion(sys, eq_state, dr, dtheta) == "torsion":
         moving = [j + 1 for j in range(shapes.shape[1])
                   if _motion(sys, eq_state, *_unflatten(sys, lin, shapes[:, j])) != "torsion"]

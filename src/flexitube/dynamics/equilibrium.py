@@ -57,49 +57,70 @@ def _numpy_config(cfg: Config) -> Config:
     return Config(*(np.asarray(a, dtype=float) for a in (cfg.r, cfg.q, cfg.chi, cfg.vref)))
 
 
+def _newton_update(sys: TubeSystem, lay, R, blocks, mu, tol: float, m_prev: float):
+    """The Newton update dX (cells) of the steady equations from their residual ``R`` and
+    Jacobian ``blocks`` at an iterate with multipliers ``mu``, its size as
+    :func:`flexitube.dynamics.newton._err_of` measures it and the multipliers' part; rows
+    equilibrated, SciPy sparse LU. ``None`` for a singular Jacobian."""
+    import scipy.sparse.linalg as spla
+
+    free = dv.variable_slots(sys) & ~lay.fixed
+    idx = dv.slot_index(sys, 0)[free]
+    J = dv.assemble(blocks, sys.cyclic)[idx][:, idx]
+    r = np.asarray(R).reshape(-1)[idx]
+    scale = 1.0 / np.maximum(abs(J).max(axis=1).toarray().ravel(), 1e-300)
+    J = J.multiply(scale[:, None]).tocsc()
+    try:
+        dx = spla.splu(J).solve(scale * r)
+    except RuntimeError:  # singular Jacobian
+        return None
+    dX = np.zeros((lay.n_cells, lay.cell))
+    dX[free] = dx
+    X = np.zeros_like(dX)
+    if lay.cell == 8:
+        X[:, 7][free[:, 7]] = mu_cells(lay, sys, mu)[free[:, 7]]
+    err, _, m = _err_of(lay, dX, X, tol, m_prev)
+    return dX, err, m
+
+
 def newton_solve(sys: TubeSystem, cfg: Config, mu, flux: float, *, tol: float = 1e-11,
-                 max_iter: int = 40, t: float = 0.0):
+                 max_iter: int = 40, t: float = 0.0, first=None):
     """Full Newton for the steady equations of ``sys`` from (``cfg``, ``mu``) with node flux
     ``flux`` (m³/s). Each iteration evaluates the residual and its banded Jacobian at the
     current iterate (the chart is re-centred there, so the update is a plain increment
     (Δr, θ, Δχ, Δμ), frames Λ exp(θ̂)), equilibrates the rows and solves with SciPy's sparse
     LU. Accepted when the scaled update is below ``tol`` (positions / Δs, rotations in rad,
     labels / A0Δs) and the multipliers' update below ``MU_RTOL`` relative
-    (:func:`flexitube.dynamics.newton._err_of`); the final update is applied.
+    (:func:`flexitube.dynamics.newton._err_of`); the final update is applied. ``first``:
+    the (residual, Jacobian blocks) at the starting iterate, when already evaluated.
 
     Returns (cfg, mu, iterations, converged)."""
-    import scipy.sparse.linalg as spla
-
     lay = make_layout(sys, gauge=True)
-    free = dv.variable_slots(sys) & ~lay.fixed
-    idx = dv.slot_index(sys, 0)[free]
     cfg = _numpy_config(cfg)
     mu = np.asarray(mu, dtype=float)
     m_prev = np.inf
     for it in range(1, max_iter + 1):
-        R, blocks = dv.residual_and_jacobian(sys, cfg, mu, flux, t)
-        J = dv.assemble(blocks, sys.cyclic)[idx][:, idx]
-        r = np.asarray(R).reshape(-1)[idx]
-        scale = 1.0 / np.maximum(abs(J).max(axis=1).toarray().ravel(), 1e-300)
-        J = J.multiply(scale[:, None]).tocsc()
-        try:
-            dx = spla.splu(J).solve(scale * r)
-        except RuntimeError:  # singular Jacobian
+        if it == 1 and first is not None:
+            R, blocks = first
+        else:
+            R, blocks = dv.residual_and_jacobian(sys, cfg, mu, flux, t)
+        upd = _newton_update(sys, lay, R, blocks, mu, tol, m_prev)
+        if upd is None:
             return cfg, mu, it, False
-        dX = np.zeros((lay.n_cells, lay.cell))
-        dX[free] = dx
-        X = np.zeros_like(dX)
-        if lay.cell == 8:
-            X[:, 7][free[:, 7]] = mu_cells(lay, sys, mu)[free[:, 7]]
-        err, _, m_prev = _err_of(lay, dX, X, tol, m_prev)
-        dr, th, dchi, dmu = from_cells(lay, sys, -dX)
-        cfg = Config(cfg.r + dr, quat_mul(cfg.q, quat_exp(th)), cfg.chi + dchi, cfg.vref)
-        mu = mu + dmu if sys.has_fluid else mu
+        dX, err, m_prev = upd
+        cfg, mu = _apply(sys, lay, cfg, mu, dX)
         if not np.all(np.isfinite(cfg.r)):
             return cfg, mu, it, False
         if err <= tol:
             return cfg, mu, it, True
     return cfg, mu, max_iter, False
+
+
+def _apply(sys: TubeSystem, lay, cfg: Config, mu, dX):
+    """The iterate after the Newton update ``dX`` (cells): (cfg, mu)."""
+    dr, th, dchi, dmu = from_cells(lay, sys, -dX)
+    cfg = Config(cfg.r + dr, quat_mul(cfg.q, quat_exp(th)), cfg.chi + dchi, cfg.vref)
+    return cfg, (mu + dmu if sys.has_fluid else mu)
 
 
 def mu_cells(lay, sys: TubeSystem, mu) -> np.ndarray:
@@ -119,7 +140,10 @@ def equilibrium(sys: TubeSystem, guess: State | None = None, *, steps: int = 1,
 
     Continuation: the load factor (gravity and point loads) and the inflow factor are raised
     together from 1/steps to 1 in ``steps`` equal increments, each solved by full Newton
-    (:func:`newton_solve`) from the previous solution. ``guess`` (a :class:`State`) seeds the
+    (:func:`newton_solve`) from the previous solution — unless the starting shape already
+    solves the full problem (its first Newton update at full load is below ``tol``: the
+    straight tube with through-flow), which is then accepted after that one evaluation
+    (``iterations`` = [1]). ``guess`` (a :class:`State`) seeds the
     first step — e.g. a perturbed shape to land on a buckled branch, or the equilibrium at a
     nearby parameter value (a warm start: then ``steps=1``). Raises ``RuntimeError`` if
     Newton fails and ``throw``.
@@ -131,31 +155,46 @@ def equilibrium(sys: TubeSystem, guess: State | None = None, *, steps: int = 1,
         t0 = 0.0
     else:
         cfg, mu, t0 = guess.config, np.asarray(guess.mu, dtype=float), float(guess.t)
+    flux = steady_flux(sys, t0)
+    # a starting shape that already solves the full problem (the straight tube with
+    # through-flow, a tube at rest without loads) needs no continuation and no update: one
+    # residual and Jacobian tell (its Newton update is below the tolerance), and they are
+    # those of the steady state
+    cfg = _numpy_config(cfg)
+    R, blocks = dv.residual_and_jacobian(sys, cfg, mu, flux, t0)
+    upd = _newton_update(sys, make_layout(sys, gauge=True), R, blocks, mu, tol, np.inf)
+    if upd is not None and upd[1] <= tol:
+        state, blocks = steady_state(sys, cfg, mu, flux, t0, evaluated=(R, blocks))
+        return Equilibrium(state, -np.asarray(mu), [1], True, flux, blocks)
     its, ok_all = [], True
     for k in range(1, steps + 1):
         lam = k / steps
         s_k = dataclasses.replace(sys, load_factor=lam * sys.load_factor,
                                   inflow_factor=lam * sys.inflow_factor)
-        cfg, mu, it, ok = newton_solve(s_k, cfg, mu, steady_flux(s_k, t0), tol=tol)
+        # with one step the first iteration's evaluation is the one just made
+        cfg, mu, it, ok = newton_solve(s_k, cfg, mu, steady_flux(s_k, t0), tol=tol,
+                                       first=(R, blocks) if steps == 1 else None)
         its.append(int(it))
         ok_all &= bool(ok)
         if not ok:
             break
     if throw and not ok_all:
         raise RuntimeError(f"equilibrium: Newton did not converge (iterations {its})")
-    flux = steady_flux(sys, t0)
     state, blocks = steady_state(sys, cfg, mu, flux, t0)
     return Equilibrium(state, -np.asarray(mu), its, ok_all, flux, blocks)
 
 
-def steady_state(sys: TubeSystem, cfg: Config, mu, flux: float, t: float = 0.0):
+def steady_state(sys: TubeSystem, cfg: Config, mu, flux: float, t: float = 0.0, *,
+                 evaluated=None):
     """The :class:`State` at (``cfg``, ``mu``) with the wall at rest and the uniform node flux
     ``flux`` (m³/s), and the Jacobian blocks there: its momenta are the ẏ rows of
-    :func:`~flexitube.dynamics.derivatives.residual_and_jacobian` (∂L/∂v at v₀)."""
+    :func:`~flexitube.dynamics.derivatives.residual_and_jacobian` (∂L/∂v at v₀), whose
+    (residual, blocks) at this point may be passed as ``evaluated``."""
     import jax.numpy as jnp
 
     lay = make_layout(sys)
-    R, blocks = dv.residual_and_jacobian(sys, cfg, np.asarray(mu), flux, t)
+    R, blocks = (dv.residual_and_jacobian(sys, cfg, np.asarray(mu), flux, t)
+                 if evaluated is None else evaluated)
     pr, pw, pchi, _ = from_cells(lay, sys, np.asarray(R)[:, lay.cell:])
     nn, N = sys.n_nodes, sys.n_elements
     as_j = lambda a: jnp.asarray(a, dtype=jnp.float64)  # noqa: E731

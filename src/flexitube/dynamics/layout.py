@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 
+import jax
 import numpy as np
 
 from flexitube._jax import jnp
@@ -74,9 +75,16 @@ def make_layout(sys: TubeSystem, *, fix_inlet_label: bool = True, gauge: bool = 
                 fixed[nn - 1, 6] = True
     ds = sys.ds
     A0 = sys.tube.area_law.A0 if sys.has_fluid else 1.0
-    one = jnp.ones(())
-    scale = jnp.stack([ds * one, ds * one, ds * one, one, one, one, A0 * ds * one,
-                       jnp.inf * one][:cs])
+    EI = sys.tube.bending_stiffness
+    # NumPy unless under a trace: the analyses call this per evaluation, outside jit, where
+    # a dozen eager JAX operations cost milliseconds
+    L = sys.length
+    xp = jnp if any(isinstance(x, jax.core.Tracer) for x in (ds, A0, EI, L)) else np
+    if xp is np:
+        ds, A0, EI, L = (np.asarray(x, dtype=float) for x in (ds, A0, EI, L))
+    one = xp.ones(())
+    scale = xp.stack([ds * one, ds * one, ds * one, one, one, one, A0 * ds * one,
+                      xp.inf * one][:cs])
     # μ (Pa) has no fixed scale (the pressure level is the solution's): it is tested
     # relative to max|μ| + EI_min/(A0 L²), the pressure whose thrust A0 p is the tube's
     # Euler-buckling load scale (never 0, so a fluid at rest still has a floor). Not for
@@ -84,7 +92,7 @@ def make_layout(sys: TubeSystem, *, fix_inlet_label: bool = True, gauge: bool = 
     # constraint is degenerate, docs/theory/discretisation.md §8) and would never converge.
     mu_floor = None
     if sys.has_fluid and not sys.cyclic:
-        mu_floor = jnp.min(sys.tube.bending_stiffness) / (A0 * sys.length**2)
+        mu_floor = xp.min(xp.asarray(EI)) / (A0 * L**2)
     return Layout(ncp, cs, b, fixed, scale, mu_floor)
 
 

@@ -24,9 +24,12 @@ rate is asked for.
 
 from __future__ import annotations
 
+import collections
 import dataclasses
+import hashlib
 from functools import cached_property
 
+import jax
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
@@ -119,13 +122,13 @@ def _coordinates(sys: TubeSystem):
     return y, yd, mu, flat[order]
 
 
-def linear_system(sys: TubeSystem, blocks, rest_blocks=None) -> LinearSystem:
+def linear_system(sys: TubeSystem, blocks, *, band: float | None = None) -> LinearSystem:
     """:class:`LinearSystem` from the Jacobian blocks of
-    :func:`~flexitube.dynamics.derivatives.residual_and_jacobian` (module docstring);
-    ``rest_blocks``, the blocks of the same state without flow (default ``blocks``), give
-    the band in which the grid decides stability: from the tube at rest, so that the
-    Doppler shift of the waves by the flow does not move it
-    (:func:`flexitube.dynamics.bloch.stability_band`)."""
+    :func:`~flexitube.dynamics.derivatives.residual_and_jacobian` (module docstring).
+    ``band`` (rad/s): the band in which the grid decides stability, which belongs to the
+    tube at rest, so that the Doppler shift of the waves by the flow does not move it
+    (:func:`_rest_band`); by default that of ``blocks`` (a state without flow;
+    :func:`flexitube.dynamics.bloch.stability_band`)."""
     H = dv.assemble(blocks, sys.cyclic)
     y, yd, mu, flat = _coordinates(sys)
     Hy = H[y]
@@ -136,8 +139,7 @@ def linear_system(sys: TubeSystem, blocks, rest_blocks=None) -> LinearSystem:
     G = H[mu][:, y]
     from flexitube.dynamics.bloch import stability_band, symbol
 
-    w_res = stability_band(symbol(sys, blocks if rest_blocks is None else rest_blocks),
-                           sys.tube)
+    w_res = band if band is not None else stability_band(symbol(sys, blocks), sys.tube)
     return LinearSystem(M.tocsr(), C.tocsr(), K.tocsr(), G.tocsr(), flat, w_res)
 
 
@@ -158,10 +160,40 @@ def linearise(sys: TubeSystem, state, *, flux: float | None = None) -> LinearSys
         flux = _flux_of(sys, state)
     if blocks is None:
         _, blocks = dv.residual_and_jacobian(sys, state.config, state.mu, float(flux), 0.0)
-    rest = None
-    if float(flux) != 0.0:
+    if float(flux) == 0.0:
+        return linear_system(sys, blocks)
+    return linear_system(sys, blocks, band=_rest_band(sys, state))
+
+
+# the bands of the tubes at rest met so far (fingerprint → rad/s): a flow sweep linearises
+# the same tube about the same shape at every flow value
+_REST_BANDS: collections.OrderedDict = collections.OrderedDict()
+
+
+def _rest_band(sys: TubeSystem, state: State) -> float:
+    """The stability band (rad/s) of ``sys`` at ``state``'s configuration and multipliers
+    without flow. Memoised on the exact inputs (the bytes of every value, the structure):
+    the equations do not depend on the inflow other than through the flux, so the inflow is
+    left out of the key and a flow sweep computes the band once."""
+    from flexitube.dynamics.bloch import stability_band, symbol
+    from flexitube.dynamics.system import Inflow
+
+    key_of = (dataclasses.replace(sys, inflow=Inflow(), inflow_factor=1.0), state.config,
+              state.mu)
+    leaves, treedef = jax.tree.flatten(key_of)
+    h = hashlib.sha1()
+    for a in leaves:
+        a = np.asarray(a)
+        h.update(str((a.shape, a.dtype.str)).encode())
+        h.update(np.ascontiguousarray(a).tobytes())
+    key = (treedef, h.hexdigest())
+    if key not in _REST_BANDS:
         _, rest = dv.residual_and_jacobian(sys, state.config, state.mu, 0.0, 0.0)
-    return linear_system(sys, blocks, rest)
+        _REST_BANDS[key] = stability_band(symbol(sys, rest), sys.tube)
+        while len(_REST_BANDS) > 64:
+            _REST_BANDS.popitem(last=False)
+    _REST_BANDS.move_to_end(key)
+    return _REST_BANDS[key]
 
 
 # --------------------------------------------------------------------------- spectra
@@ -257,13 +289,22 @@ def spectrum(lin: LinearSystem, *, vectors: bool = False):
 @dataclasses.dataclass
 class Modes:
     """Eigenvalues ``lam`` (1/s; growth = Re λ, angular frequency = Im λ; sorted by |Im λ|,
-    only Im λ ≥ 0 kept), mode shapes ``shapes`` (reduced coordinates × modes) and
-    ``resolved`` (bool per mode: |Im λ| within the band the grid resolves,
-    :attr:`LinearSystem.omega_resolved`)."""
+    only Im λ ≥ 0 kept), their eigenvectors ``vectors`` (free coordinates × modes, the
+    x of :class:`LinearSystem`), ``resolved`` (bool per mode: |Im λ| within the band in
+    which the grid decides stability, :attr:`LinearSystem.omega_resolved`) and, computed
+    when first asked for, ``shapes``: the same modes in the reduced coordinates y of
+    x = Z y."""
 
     lam: np.ndarray
-    shapes: np.ndarray
+    vectors: np.ndarray
     resolved: np.ndarray | None = None
+    linear_system: LinearSystem | None = dataclasses.field(default=None, repr=False)
+
+    @cached_property
+    def shapes(self) -> np.ndarray:
+        if self.linear_system is None:
+            return self.vectors
+        return self.linear_system.Z.T @ self.vectors
 
 
 def _keep(lam, max_frequency):
@@ -288,7 +329,7 @@ def modes(lin: LinearSystem, *, max_frequency: float | None = None) -> Modes:
     lam, X = lam[ok], X[:, ok]
     order = np.argsort(np.abs(lam.imag) + 1e-12 * np.abs(lam.real), kind="stable")
     lam = lam[order]
-    return Modes(lam, lin.Z.T @ X[:, order], resolved(lin, lam))
+    return Modes(lam, X[:, order], resolved(lin, lam), lin)
 
 
 def growth_rate(lin: LinearSystem, *, max_frequency: float | None = None,
