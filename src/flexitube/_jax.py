@@ -24,4 +24,27 @@ except ValueError as exc:  # a bad FLEXITUBE_CPU_THREADS: the CLI's one-line err
 
 import jax.numpy as jnp  # noqa: E402  (must come after enabling x64)
 
-__all__ = ["jax", "jnp"]
+#: XLA options of programs that run once or a few times per command (the initial state's
+#: fluxes, momenta and velocity projection): their compile time is what the user waits for,
+#: and XLA's LLVM optimisations take 40 % of it (benchmarks/README.md). The time loop keeps
+#: the default optimisation; inside a traced program these options do not apply.
+ONCE = {"xla_backend_optimization_level": 0}
+
+
+def jit_once(fun):
+    """``jax.jit`` with the :data:`ONCE` compiler options when called on concrete values;
+    inside a trace (another ``jit``, ``grad``, ``vmap``: JAX accepts compiler options on
+    top-level programs only) a plain ``jax.jit``."""
+    import functools
+
+    once, plain = jax.jit(fun, compiler_options=ONCE), jax.jit(fun)
+
+    @functools.wraps(fun)
+    def call(*args, **kwargs):
+        traced = any(isinstance(x, jax.core.Tracer) for x in jax.tree.leaves((args, kwargs)))
+        return (plain if traced else once)(*args, **kwargs)
+
+    return call
+
+
+__all__ = ["jax", "jit_once", "jnp"]

@@ -3,15 +3,16 @@
 The Newton systems of the discrete tube couple each "cell" (node + following element) only to
 cells at most ``b`` away. Grouping ``b`` consecutive cells into a super-block makes the
 Jacobian block-tridiagonal (block-cyclic for rings and periodic tubes). It is obtained from
-``3·B`` (at most ``5·B``) Jacobian–vector products (forward-mode autodiff of the residual) by
-the classical Curtis–Powell–Reid compression, and factorised by **block cyclic reduction**
-(Hockney 1965; Heller 1976): each level eliminates the odd-numbered blocks of the current
-system with batched B × B inverses, leaving a block-tridiagonal system on the even-numbered
-ones, until one block is left. The work is O(N B³) and the memory O(N B²) (geometric series
-of level sizes), like block Thomas, but every level is a handful of *batched* operations, so
-the sequential depth is ⌈log₂ n⌉ instead of n: on a CPU this removes the per-block overhead of
-a sequential loop that dominated the block-Thomas ``lax.scan`` (≈ 1–5 µs per block and
-operation). Cyclic systems use the Sherman–Morrison–Woodbury formula for the two corner blocks.
+``3·B`` (around a cycle at most ``5·B``) Jacobian–vector products (forward-mode autodiff of the
+residual) by the classical Curtis–Powell–Reid compression, and factorised by **block cyclic
+reduction** (Hockney 1965; Heller 1976): each level eliminates the odd-numbered blocks of the
+current system with batched B × B inverses, leaving a block-tridiagonal system on the
+even-numbered ones, until one block is left. The work is O(N B³) and the memory O(N B²)
+(geometric series of level sizes), like block Thomas, but every level is a handful of *batched*
+operations, so the sequential depth is ⌈log₂ n⌉ instead of n: on a CPU this removes the
+per-block overhead of a sequential loop that dominated the block-Thomas ``lax.scan`` (≈ 1–5 µs
+per block and operation). Cyclic systems use the Sherman–Morrison–Woodbury formula for the two
+corner blocks.
 
 No pivoting across blocks is done (as in block Thomas): every diagonal block met during the
 reduction must be non-singular. The cell layout (:mod:`flexitube.dynamics.layout`) makes each
@@ -27,11 +28,14 @@ from jax.scipy.linalg import lu_factor, lu_solve
 from flexitube._jax import jax, jnp
 
 
-def colour_classes(n_blocks: int) -> np.ndarray:
-    """Class of each super-block so that block k−1, k, k+1 (mod n, when cyclic) differ."""
-    m = 3 * (n_blocks // 3)
+def colour_classes(n_blocks: int, cyclic: bool = True) -> np.ndarray:
+    """Class of each super-block so that blocks k−1, k, k+1 differ (indices mod n when
+    ``cyclic``). Three classes k mod 3 do it for an open chain of any length; around a
+    cycle whose length is not a multiple of 3 the last blocks get classes of their own."""
     cls = np.arange(n_blocks) % 3
-    cls[m:] = 3 + np.arange(n_blocks - m)
+    if cyclic:
+        m = 3 * (n_blocks // 3)
+        cls[m:] = 3 + np.arange(n_blocks - m)
     return cls
 
 
@@ -51,7 +55,7 @@ def jacobian_blocks(fun, X, cyclic: bool, *, has_aux: bool = False, affine: bool
     of ``fun`` (a smaller program to compile when ``fun`` is itself a gradient).
     """
     n, B = X.shape
-    cls = colour_classes(n)
+    cls = colour_classes(n, cyclic)
     ncls = int(cls.max()) + 1
     colour = cls[:, None] * B + np.arange(B)[None, :]  # (n, B)
     seeds = (colour[None, :, :] == np.arange(ncls * B)[:, None, None]).astype(float)

@@ -25,6 +25,7 @@ import dataclasses
 from functools import partial
 
 import jax
+import numpy as np
 
 from flexitube._jax import jnp
 from flexitube.dynamics import discrete as dd
@@ -86,14 +87,20 @@ def _midpoint_forces(sys, cfg0, cfg1, t0, dt):
 
 
 @partial(jax.tree_util.register_dataclass,
-         data_fields=["t", "config", "momentum", "mu", "increment", "newton"], meta_fields=[])
+         data_fields=["t", "config", "momentum", "mu", "increment", "newton", "history",
+                      "filled"], meta_fields=[])
 @dataclasses.dataclass(frozen=True)
 class ImplicitState(State):
     """A :class:`~flexitube.dynamics.state.State` that also carries the implicit integrator's
     factorised Newton matrix (:class:`~flexitube.dynamics.newton.NewtonCache`) from step to
-    step (solver data, not physics). Made by :meth:`ImplicitMidpoint.prepare`."""
+    step, and the Newton unknowns of the two steps before the last (``history``, cell
+    arrays) for the predictor, with ``filled``, how many of the last three steps' unknowns
+    are known (0 after :meth:`ImplicitMidpoint.prepare`: the increment of a new state is
+    not that of a step) — solver data, not physics."""
 
     newton: NewtonCache | None = None
+    history: jax.Array | None = None
+    filled: jax.Array | None = None
 
     def without_cache(self) -> State:
         """The plain :class:`State` (drops the solver cache)."""
@@ -105,6 +112,7 @@ _JACOBIAN = ("reuse", "step", "iteration")
 
 @partial(jax.tree_util.register_dataclass, data_fields=["dt"],
          meta_fields=["tol", "max_iter", "jacobian", "refresh_rate", "refresh_cost",
+                      "predictor",
                       "ensemble_axis", "differentiable"])
 @dataclasses.dataclass(frozen=True)
 class ImplicitMidpoint:
@@ -127,6 +135,12 @@ class ImplicitMidpoint:
       iterations (simplified Newton).
     * ``"iteration"`` -- full Newton (a fresh Jacobian at every iterate; reference).
 
+    ``predictor``: order of the Newton starting guess when the state carries the step
+    history (an :class:`ImplicitState`): 1 repeats the last step's increments and μ, 2 and 3
+    extrapolate the last two or three (linear, quadratic), off by O(Δt³) and O(Δt⁴) in the
+    increments instead of O(Δt²). The converged step is the same to ``tol``; the chord
+    iteration needs fewer iterations (the fluttering hose: 9.1 → 7.1 per step).
+
     ``ensemble_axis``: set by :func:`~flexitube.dynamics.ensemble.simulate_ensemble` (the
     vmapped axis of an ensemble): the members then refresh their Jacobians together,
     whenever one of them needs it, so that the refresh stays a branch and is not computed
@@ -145,6 +159,7 @@ class ImplicitMidpoint:
     jacobian: str = "reuse"
     refresh_rate: float = 0.5
     refresh_cost: float = 15.0
+    predictor: int = 3
     ensemble_axis: str | None = None
     differentiable: bool = False
     order = 2
@@ -157,6 +172,8 @@ class ImplicitMidpoint:
                                  self.jacobian)
         if not 0.0 < float(self.refresh_rate) < 1.0:
             raise ParameterError("refresh_rate", "must be in (0, 1)", self.refresh_rate)
+        if self.predictor not in (1, 2, 3):
+            raise ParameterError("predictor", "must be 1, 2 or 3", self.predictor)
         if not float(self.refresh_cost) >= 1.0:
             raise ParameterError("refresh_cost", "must be >= 1 (chord iterations)",
                                  self.refresh_cost)
@@ -218,9 +235,12 @@ class ImplicitMidpoint:
             return state
         if isinstance(state, ImplicitState):
             state = state.without_cache()
-        cache = empty_cache(make_layout(sys), sys.cyclic, jnp.result_type(state.mu))
+        lay = make_layout(sys)
+        dtype = jnp.result_type(state.mu)
+        cache = empty_cache(lay, sys.cyclic, dtype)
+        history = np.zeros((2, lay.n_cells, lay.cell), dtype)
         return ImplicitState(state.t, state.config, state.momentum, state.mu,
-                             state.increment, cache)
+                             state.increment, cache, history, np.zeros((), np.int32))
 
     def step(self, sys: TubeSystem, state: State):
         """One step t → t + dt. Returns (new state, info dict with 'mu' at t, 'iterations',
@@ -231,6 +251,25 @@ class ImplicitMidpoint:
         t0 = state.t
         F_full, X0, lay, cfg_of = self._problem(sys, state)
         cache = state.newton if isinstance(state, ImplicitState) else None
+        Xk = X0
+        if cache is not None and self.predictor > 1:
+            # the unknowns (increments and μ) extrapolated from the last steps: a predictor
+            # of order p is off by O(Δt^(p+1)) (the last increment alone: by the change of
+            # velocity over a step), which the chord iteration would otherwise remove at
+            # its linear rate
+            h, n = state.history, state.filled
+            order = jnp.clip(n, 1, self.predictor)
+            quad = 2.0 * Xk - h[0]
+            cubic = 3.0 * Xk - 3.0 * h[0] + h[1]
+            Xp = jnp.where(order >= 3, cubic, jnp.where(order == 2, quad, Xk))
+            keep = np.array(lay.fixed)
+            if sys.cyclic and lay.cell == 8:
+                # the mean pressure of a straight ring or periodic tube is undetermined (a
+                # null direction of the Newton matrix, docs/theory/discretisation.md §8):
+                # extrapolated, its round-off would grow like k² (the predictor's recurrence
+                # has a triple root at 1), so μ starts from the last step's value there
+                keep[:, 7] = True
+            X0 = jnp.where(jnp.asarray(keep), X0, Xp)
 
         def solve(_, X_start):
             if cache is not None and self.jacobian == "reuse":
@@ -277,7 +316,9 @@ class ImplicitMidpoint:
         cfg1, mu = cfg_of(X)
         dr, xi, dchi, _ = from_cells(lay, sys, X)
         if cache is not None:
-            new = ImplicitState(t0 + dt, cfg1, p1, mu, Tangent(dr, xi, dchi), cache)
+            hist = jnp.stack([Xk, state.history[0]])
+            new = ImplicitState(t0 + dt, cfg1, p1, mu, Tangent(dr, xi, dchi), cache, hist,
+                                jnp.minimum(state.filled + 1, 3))
         else:
             new = State(t0 + dt, cfg1, p1, mu, Tangent(dr, xi, dchi))
         # generalised reaction force on the prescribed inlet label (its DEL residual / Δt)

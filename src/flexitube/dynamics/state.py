@@ -15,7 +15,7 @@ from functools import partial
 import jax
 import numpy as np
 
-from flexitube._jax import jnp
+from flexitube._jax import jit_once, jnp
 from flexitube.dynamics import discrete as dd
 from flexitube.dynamics.discrete import Config, Tangent
 from flexitube.dynamics.layout import from_cells, inlet_slot, make_layout, to_cells
@@ -73,8 +73,8 @@ def reference_config(sys: TubeSystem) -> Config:
     return cfg
 
 
-_momentum = jax.jit(dd.momentum)
-_geometric_volumes = jax.jit(dd.geometric_volumes)
+_momentum = jit_once(dd.momentum)
+_geometric_volumes = jit_once(dd.geometric_volumes)
 
 
 def consistent_config(sys: TubeSystem, r, q) -> Config:
@@ -123,7 +123,7 @@ def mass_factor(sys: TubeSystem, cfg: Config, t):
     return linear_factor(F, lay, sys.cyclic, presc)
 
 
-@jax.jit
+@jit_once
 def project_velocity(sys: TubeSystem, cfg: Config, p: Tangent, t,
                      factor=None) -> tuple[Tangent, jax.Array]:
     """Velocities of (q, p): solve M v + Gᵀλ = p, G v = 0, with supports at rest and the
@@ -135,7 +135,7 @@ def project_velocity(sys: TubeSystem, cfg: Config, p: Tangent, t,
     return Tangent(vr, vw, vc), lam
 
 
-@jax.jit
+@jit_once
 def _fluxes(sys, cfg, vr, vw, phi0):
     """Node fluxes consistent with the wall velocity: Φ_{e+1} = Φ_e − V̇_e."""
     Vdot = jax.jvp(lambda e: dd.geometric_volumes(sys, dd.retract(cfg, e)),
