@@ -113,3 +113,19 @@ def test_resolved_band_is_the_bending_branch_at_eight_elements_per_wavelength():
         # the discrete bending wave at 8 elements per wavelength is within a few % of the
         # continuum's (its O((kΔs)²) error)
         assert abs(w_res / np.min(np.abs(cont.real)) - 1) < 0.05, (N, w_res)
+
+
+def test_growing_mode_above_the_band_is_reported_by_one_rule():
+    # the rule shared by `flexitube modes` and the critical search: the fastest growth rate
+    # above the band, counted only beyond the search's round-off margin ATOL + RTOL |λ|
+    import scipy.sparse as sp
+
+    from flexitube.dynamics.linearise import ATOL, RTOL, LinearSystem, growing_outside_band
+
+    z = sp.csr_matrix((1, 1))
+    lin = LinearSystem(z, z, z, sp.csr_matrix((0, 1)), np.zeros(1, int), omega_resolved=10.0)
+    inside = 0.3 + 5j  # grows faster, but inside the band: not this rule's business
+    out_slow, out_fast = 0.1 + 20j, 0.5 - 40j
+    noise = 0.5 * (ATOL + RTOL * 30.0) + 30j  # below the margin: round-off
+    assert growing_outside_band(lin, [inside, out_slow, out_fast, noise, -1 + 50j]) == out_fast
+    assert growing_outside_band(lin, [inside, noise, -0.2 + 60j]) is None

@@ -549,7 +549,7 @@ def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
     tube with its circulating flow (:func:`_analysis_state`). Modes above the band the
     grid resolves (``resolved`` false, listed last) do not decide the verdict; one that
     grows is mentioned in it (docs/theory/discretisation.md §9)."""
-    from flexitube.dynamics.linearise import resolved
+    from flexitube.dynamics.linearise import growing_outside_band, resolved
 
     sys = system(steady(case))
     state, lin, lam, shapes = _spectrum(case, sys)
@@ -581,9 +581,8 @@ def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
     else:
         verdict = (f"unstable by flutter at {abs(worst.imag) / 2 / np.pi:.4g} Hz, growth rate "
                    f"{worst.real:.4g} 1/s")
-    outside = lam[~res]
-    if outside.size and outside.real.max() > tol:
-        w = outside[int(np.argmax(outside.real))]
+    w = growing_outside_band(lin, lam)
+    if w is not None:
         verdict += (f"; a mode above the resolved band ({abs(w.imag) / 2 / np.pi:.4g} Hz > "
                     f"{lin.omega_resolved / 2 / np.pi:.4g} Hz) grows at {w.real:.3g} 1/s "
                     "(its damping is a discretisation error: refine to resolve it)")

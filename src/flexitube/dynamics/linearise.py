@@ -445,6 +445,19 @@ class SteadyStates:
 ATOL, RTOL = 1e-9, 1e-10
 
 
+def growing_outside_band(lin: LinearSystem, lam) -> complex | None:
+    """The fastest-growing of the eigenvalues ``lam`` (1/s) above the band in which the
+    grid decides stability (:func:`resolved`), or ``None`` if none of them grows beyond
+    round-off (Re λ > ATOL + RTOL |λ|, the margin of :func:`critical_parameter`). Such a mode
+    does not decide stability (docs/theory/discretisation.md §9); the analyses report it."""
+    lam = np.asarray(lam)
+    out = lam[~resolved(lin, lam)]
+    out = out[out.real > ATOL + RTOL * np.abs(out)]
+    if not out.size:
+        return None
+    return complex(out[int(np.argmax(out.real))])
+
+
 def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
                        xtol: float = 1e-6, max_frequency: float | None = None,
                        equilibrium_steps: int = 1, metric: str = "growth",
@@ -487,10 +500,9 @@ def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
             ok &= np.abs(lam) <= max_frequency
         if resolved_only:
             res = resolved(lin, lam)
-            out = lam[ok & ~res]
-            if out.size and out.real.max() > ATOL + RTOL * np.abs(out).max():
-                j = int(np.argmax(out.real))
-                unresolved[x] = (float(out[j].real), float(abs(out[j].imag)))
+            w = growing_outside_band(lin, lam[ok])
+            if w is not None:
+                unresolved[x] = (float(w.real), float(abs(w.imag)))
             ok &= res
         return -1j * lam[ok]  # e^{λt} = e^{iωt}: stable iff Im ω = −Re λ ≥ 0
 
