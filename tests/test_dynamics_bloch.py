@@ -129,3 +129,33 @@ def test_growing_mode_above_the_band_is_reported_by_one_rule():
     noise = 0.5 * (ATOL + RTOL * 30.0) + 30j  # below the margin: round-off
     assert growing_outside_band(lin, [inside, out_slow, out_fast, noise, -1 + 50j]) == out_fast
     assert growing_outside_band(lin, [inside, noise, -0.2 + 60j]) is None
+
+
+def test_mirrored_bending_plane_shares_the_spectrum_and_flipped_modes(monkeypatch):
+    # about the straight isotropic hose with flow the two bending planes are mirror images
+    # (y = r_y, θ_z; z = r_z, −θ_y): one eigenproblem serves both, and its eigenvalues and
+    # (sign-flipped) modes are those a separate solve of the second plane gives
+    import importlib
+
+    from flexitube.dynamics import Inflow, equilibrium
+
+    lz = importlib.import_module("flexitube.dynamics.linearise")
+    s = tube_system(slender(), 1.0, 12, left="clamped", right="free",
+                    inflow=Inflow.constant_speed(3.0))
+    lin = lz.linearise(s, equilibrium(s))
+    solves = []
+    block_eig = lz._block_eig
+    monkeypatch.setattr(lz, "_block_eig", lambda *a: solves.append(1) or block_eig(*a))
+    lam, _, X = lz.spectrum(lin, vectors=True)
+    n_blocks = len(lz.components(lin))
+    assert len(solves) == n_blocks - 1
+    monkeypatch.setattr(lz, "_mirror_signs", lambda *a, **k: None)
+    lam2, _, _ = lz.spectrum(lin)
+    scale = np.abs(lam2).max()
+    assert np.abs(np.sort_complex(lam) - np.sort_complex(lam2)).max() <= 1e-12 * scale
+    M, C, K = (A.toarray() for A in (lin.M_full, lin.C_full, lin.K_full))
+    for j in range(len(lam)):  # every mode, the mirrored plane's included
+        x, lj = X[:, j], lam[j]
+        res = (lj**2 * M + lj * C + K) @ x
+        size = (abs(lj) ** 2 * np.abs(M).max() + abs(lj) * np.abs(C).max() + np.abs(K).max())
+        assert np.linalg.norm(res) <= 1e-10 * size * np.linalg.norm(x)

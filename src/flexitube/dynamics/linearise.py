@@ -260,6 +260,36 @@ def _block_eig(M, C, K, vectors: bool):
         return pencil_eig(M, C, K, vectors=vectors)
 
 
+def _mirror_signs(A1, A2, rtol: float = 1e-12):
+    """The signs d (±1 per coordinate) with A2 = D A1 D for every pair (A1, A2) of matrices
+    of two blocks, D = diag(d), to ``rtol`` of the largest entry; ``None`` if there are none.
+    About a straight isotropic tube the two bending planes are such a pair (y = r_y, θ_z and
+    z = r_z, −θ_y), so one of them has the other's spectrum and, sign-flipped, its modes."""
+    n = A1[0].shape[0]
+    if any(a.shape != b.shape for a, b in zip(A1, A2, strict=True)):
+        return None
+    pattern = sum(np.abs(a) for a in A1)
+    d = np.zeros(n)
+    for start in range(n):  # the signs along the coupling graph, component by component
+        if d[start]:
+            continue
+        d[start] = 1.0
+        stack = [start]
+        while stack:
+            i = stack.pop()
+            for j in np.flatnonzero(pattern[i]):
+                if not d[j]:
+                    k = int(np.argmax([abs(a[i, j]) for a in A1]))
+                    ratio = A2[k][i, j] / A1[k][i, j]
+                    d[j] = d[i] * (1.0 if ratio > 0 else -1.0)
+                    stack.append(j)
+    for a, b in zip(A1, A2, strict=True):
+        scale = max(np.abs(a).max(), 1e-300)
+        if np.abs(d[:, None] * a * d[None, :] - b).max() > rtol * scale:
+            return None
+    return d
+
+
 def spectrum(lin: LinearSystem, *, vectors: bool = False):
     """Every finite eigenvalue λ (1/s) of ``lin``, block by block (:func:`components`).
 
@@ -268,10 +298,21 @@ def spectrum(lin: LinearSystem, *, vectors: bool = False):
     reduced coordinates), else ``None``."""
     lams, which, cols = [], [], []
     n = lin.M_full.shape[0]
+    solved = []  # (M, C, K, λ, V) of the unconstrained blocks solved so far
     with single_threaded_blas():
         for b, (idx, rows) in enumerate(components(lin)):
             M, C, K, Zc = _reduced_block(lin, idx, rows)
-            lam, V = _block_eig(M, C, K, vectors)
+            lam = None
+            if Zc is None:
+                for M1, C1, K1, lam1, V1 in solved:
+                    d = _mirror_signs((M1, C1, K1), (M, C, K))
+                    if d is not None:  # a mirror image of a block already solved
+                        lam, V = lam1, (None if V1 is None else d[:, None] * V1)
+                        break
+            if lam is None:
+                lam, V = _block_eig(M, C, K, vectors)
+                if Zc is None:
+                    solved.append((M, C, K, lam, V))
             ok = np.isfinite(lam)
             lams.append(lam[ok])
             which.append(np.full(int(ok.sum()), b))
