@@ -88,6 +88,12 @@ def test_modes_and_critical_tip_load(tmp_path, monkeypatch, capsys):
     modes = json.loads(capsys.readouterr().out)
     f1 = 1.87510407**2 * math.sqrt(EI / m) / (2 * math.pi * 0.5**2)
     assert modes["stable"] and modes["modes"][0]["frequency_hz"] == pytest.approx(f1, rel=0.02)
+    # the table marks which modes the verdict judges: the first (least stable) is inside the
+    # band; asking for every mode reaches the grid-scale ones above it, and the table says so
+    assert modes["modes"][0]["resolved"]
+    assert run(["modes", str(case), "--count", "1000"]) == 0
+    table = capsys.readouterr().out
+    assert "judged" in table and "judged = no: above the band" in table
     assert run(["critical", str(case), "--json"]) == 0
     crit = json.loads(capsys.readouterr().out)
     assert crit["kind"] == "divergence" and crit["unit"] == "N"

@@ -221,7 +221,10 @@ def modes(
     from rich.table import Table
 
     table = Table(title=f"{c.title or c.name}: modes about the equilibrium")
-    for col in ("#", "frequency (Hz)", "growth rate (1/s)", "damping ratio", "kind", "motion"):
+    # "judged": the mode lies in the band in which the grid decides stability
+    # (docs/theory/discretisation.md §9); the verdict is made on those modes only
+    for col in ("#", "frequency (Hz)", "growth rate (1/s)", "damping ratio", "kind", "motion",
+                "judged"):
         table.add_column(col, justify="right")
     for i, m in enumerate(result.modes):
         table.add_row(
@@ -231,9 +234,13 @@ def modes(
             f"{m['damping_ratio']:.4g}",
             m["kind"],
             m["motion"],
+            "yes" if m["resolved"] else "no",
         )
     console = _console(stderr=False)
     console.print(table)
+    if not all(m["resolved"] for m in result.modes):
+        console.print("judged = no: above the band in which this grid decides stability; "
+                      "such a mode's damping is a discretisation error (refine the grid)")
     console.print(result.verdict)
 
 
