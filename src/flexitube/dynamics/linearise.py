@@ -338,13 +338,11 @@ class Modes:
 
     lam: np.ndarray
     vectors: np.ndarray
-    resolved: np.ndarray | None = None
-    linear_system: LinearSystem | None = dataclasses.field(default=None, repr=False)
+    resolved: np.ndarray
+    linear_system: LinearSystem = dataclasses.field(repr=False)
 
     @cached_property
     def shapes(self) -> np.ndarray:
-        if self.linear_system is None:
-            return self.vectors
         return self.linear_system.Z.T @ self.vectors
 
 
