@@ -49,23 +49,29 @@ def discrete_critical(tube, N, near):
     return crit.value
 
 
-GRIDS = {0.12: (20, 40, 80), 0.35: (20, 40, 80, 160), 0.5: (20, 40, 80), 0.8: (20, 40, 80)}
+GRIDS = (20, 40, 80, 160, 320)
+BETAS = (0.12, 0.35, 0.5, 0.8)
 
 
 def test_critical_speed_converges_to_the_continuum_at_second_order():
-    # one test for the four mass ratios: the grids are the structures, the mass ratio is
-    # data, so each N compiles once for all of them
-    for beta, grids in GRIDS.items():
-        tube = hose(beta)
-        U_ref = continuum_critical(tube)
-        err = np.array([discrete_critical(tube, N, U_ref) - U_ref for N in grids]) / U_ref
-        # monotone: one sign, shrinking; second order: halving Δs divides the error by ≈ 4
-        # (measured 4.1–5.4 on these grids; the O(Δs⁴) term has the same sign)
+    # every mass ratio on every grid; the grids are the structures, the mass ratio is data,
+    # so each N compiles once for all of them. N = 320 is where a growing mode of the second
+    # (Timoshenko) spectrum used to enter the judged band and cut the critical speed by 5 %
+    # (β = 0.35; docs/theory/discretisation.md §9)
+    errors = {N: [] for N in GRIDS}
+    refs = [continuum_critical(hose(beta)) for beta in BETAS]
+    for N in GRIDS:
+        for beta, U_ref in zip(BETAS, refs, strict=True):
+            errors[N].append((discrete_critical(hose(beta), N, U_ref) - U_ref) / U_ref)
+    for i, beta in enumerate(BETAS):
+        err = np.array([errors[N][i] for N in GRIDS])
+        # monotone: one sign, shrinking; second order: halving Δs divides the error by ≥ 4
+        # (measured 4.1–12 on these grids; the O(Δs⁴) term has the same sign)
         assert np.all(err < 0) and np.all(np.abs(err[1:]) < np.abs(err[:-1])), (beta, err)
         order = np.log2(err[:-1] / err[1:])
         assert np.all(order > 1.9), (beta, err, order)
-        if 160 in grids:
-            assert abs(err[-1]) < 2e-3, (beta, err)  # within 0.2 % at N = 160 (1.0e-4)
+        # within 0.2 % at N = 160 (measured 0.6–1.9·10⁻⁴)
+        assert abs(err[GRIDS.index(160)]) < 2e-3, (beta, err)
 
 
 def test_time_runs_decay_below_and_grow_above_the_critical_speed():

@@ -19,9 +19,10 @@ dispersion`, e^{i(ks − ωt)}: λ = −iω), for every k up to the grid's Nyqui
 wave) at ``ELEMENTS_PER_WAVELENGTH`` elements per wavelength. :func:`stability_band` is the
 band in which the linear analyses judge stability: the resolved waves, and every wave well
 below the shear cutoff ω_c of the second (Timoshenko) spectrum (:func:`shear_cutoff`), whose
-damping sign the grid gets right even where it does not resolve the wave; the modes above
-it are reported, not judged (the small damping rates of near-cutoff modes of a slender tube
-are discretisation errors of either sign until the grid resolves them).
+damping sign the grid gets right even where it does not resolve the wave — but nothing
+from 0.8 ω_c up, however fine the grid; the modes above the band are reported, not judged
+(the small damping rates of the second spectrum's modes of a slender tube are
+discretisation errors of either sign on every grid tried).
 """
 
 from __future__ import annotations
@@ -102,8 +103,14 @@ def dispersion(sym: Symbol, k) -> list[np.ndarray]:
 
 
 #: Waves below this fraction of the shear cutoff are judged even where the grid does not
-#: resolve them (the spurious near-cutoff modes of the open hose lie at 0.73-0.8 ω_c).
+#: resolve them (the spurious modes of the open hose lie at 1.04-1.22 ω_c).
 CUTOFF_FRACTION = 0.5
+
+#: Waves above this fraction of the shear cutoff are never judged, however fine the grid:
+#: they belong to (or mix with) the second spectrum of the Timoshenko tube, whose damping
+#: rates at the open end are tiny (0.03-0.4 1/s for the hose) and whose sign the grids
+#: tried here (up to 320 elements per metre) do not decide.
+SECOND_SPECTRUM_FRACTION = 0.8
 
 
 def shear_cutoff(tube) -> float:
@@ -118,9 +125,12 @@ def shear_cutoff(tube) -> float:
 
 def stability_band(sym: Symbol, tube) -> float:
     """Top (rad/s) of the band in which stability is judged: the larger of
-    :func:`resolved_frequency` and ``CUTOFF_FRACTION`` × :func:`shear_cutoff` (module
-    docstring; docs/theory/discretisation.md §9)."""
-    return max(resolved_frequency(sym), CUTOFF_FRACTION * shear_cutoff(tube))
+    :func:`resolved_frequency` and ``CUTOFF_FRACTION`` × :func:`shear_cutoff`, but never
+    above ``SECOND_SPECTRUM_FRACTION`` × :func:`shear_cutoff` (module docstring;
+    docs/theory/discretisation.md §9)."""
+    wc = shear_cutoff(tube)
+    return min(max(resolved_frequency(sym), CUTOFF_FRACTION * wc),
+               SECOND_SPECTRUM_FRACTION * wc)
 
 
 def resolved_frequency(sym: Symbol, elements: float = ELEMENTS_PER_WAVELENGTH) -> float:

@@ -27,6 +27,7 @@ from __future__ import annotations
 import collections
 import dataclasses
 import hashlib
+import types
 from functools import cached_property
 
 import jax
@@ -327,6 +328,36 @@ def spectrum(lin: LinearSystem, *, vectors: bool = False):
     return lam, block, X
 
 
+def eigenvalues_near(lin: LinearSystem, sigma: complex, k: int = 6) -> np.ndarray:
+    """The ``k`` finite eigenvalues λ (1/s) of ``lin`` nearest to ``sigma`` (1/s), nearest
+    first, by shift-invert on the sparse pencil of the constrained first-order system
+
+        [0  I  0; −K  −C  Gᵀ; G  0  0] w = λ [I  0  0; 0  M  0; 0  0  0] w,  w = (x, ẋ, δμ)
+
+    (the same M, C, K, G as :func:`spectrum`, not reduced: one sparse LU of A − σB and a few
+    Arnoldi iterations instead of a dense eigenproblem; the infinite eigenvalues of the
+    singular B map to 0 and are dropped). Used to follow one eigenvalue along a parameter."""
+    from scipy.sparse.linalg import LinearOperator, eigs, splu
+
+    n, m = lin.M_full.shape[0], lin.G.shape[0]
+    eye = sp.identity(n, format="csr")
+    G = lin.G if m else None
+    A = sp.bmat([[None, eye, None], [-lin.K_full, -lin.C_full, None if G is None else G.T],
+                 [G, None, None] if m else [None, None, None]], format="csc")
+    if not m:
+        A = A[: 2 * n, : 2 * n]
+    nb = A.shape[0]
+    Bd = sp.block_diag([eye, lin.M_full] + ([sp.csr_matrix((m, m))] if m else []),
+                       format="csr")
+    lu = splu((A - complex(sigma) * Bd).astype(complex).tocsc())
+    op = LinearOperator((nb, nb), matvec=lambda w: lu.solve(np.asarray(Bd @ w, dtype=complex)),
+                        dtype=complex)
+    theta = eigs(op, k=min(k, nb - 2), which="LM", return_eigenvectors=False, tol=1e-13)
+    theta = theta[np.abs(theta) > 1e-12 * np.abs(theta).max()]
+    lam = complex(sigma) + 1.0 / theta
+    return lam[np.argsort(np.abs(lam - sigma))]
+
+
 @dataclasses.dataclass
 class Modes:
     """Eigenvalues ``lam`` (1/s; growth = Re λ, angular frequency = Im λ; sorted by |Im λ|,
@@ -526,8 +557,12 @@ def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
     width = hi - lo
 
     unresolved = {}  # value → (growth, frequency) of the fastest growing unresolved mode
+    judged = {}  # t → the eigenvalues λ that decide stability there (dense spectra)
 
     def omega(t):
+        t = float(t)
+        if t in judged:
+            return -1j * judged[t]
         x = lo + t * width
         s, e = states.eq(x)
         lin = linearise(s, e)
@@ -543,13 +578,24 @@ def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
             if w is not None:
                 unresolved[x] = (float(w.real), float(abs(w.imag)))
             ok &= res
+        judged[t] = lam[ok]
         return -1j * lam[ok]  # e^{λt} = e^{iωt}: stable iff Im ω = −Re λ ≥ 0
 
     if width == 0:
         raise ValueError("critical_parameter: hi must differ from lo")
-    res = stability_map(omega, 1.0, u_min=0.0, du=1.0 / max(n_scan - 1, 1),
-                        xtol=xtol / abs(width), atol=ATOL, rtol=RTOL, refine_extrema=False,
-                        first_only=True)
+    du = 1.0 / max(n_scan - 1, 1)
+
+    def search(tol):
+        return stability_map(omega, 1.0, u_min=0.0, du=du, xtol=tol, atol=ATOL, rtol=RTOL,
+                             refine_extrema=False, first_only=True)
+
+    fine = xtol / abs(width)
+    res = None
+    if metric == "growth":
+        res = _follow_crossing(states, lo, width, omega, judged, n_scan, fine,
+                               max_frequency, resolved_only)
+    if res is None:  # bisect on dense spectra (the scan's are reused)
+        res = search(fine)
     if res.u_cr is None:
         return None
     xc = lo + float(res.u_cr) * width
@@ -557,6 +603,71 @@ def critical_parameter(make_system, lo: float, hi: float, *, n_scan: int = 8,
     first = min(before, key=lambda x: (x - lo) * np.sign(width)) if before else None
     return Critical(xc, res.kind, float(res.omega_cr),
                     None if first is None else (first, *before[first]))
+
+
+def _follow_crossing(states, lo, width, omega, judged, n_scan, xtol_t, max_frequency,
+                     resolved_only):
+    """The flutter crossing of :func:`critical_parameter` (t ∈ [0, 1], x = lo + t·width)
+    by following the critical mode alone: the scan's dense spectra (``omega``, which fills
+    ``judged`` with the eigenvalues that decide stability) up to the first unstable value
+    b; the eigenvalue that grows there, followed by shift-invert (:func:`eigenvalues_near`,
+    from the one at the nearest value followed), its real part's root in the last scan
+    step located to ``xtol_t`` by Brent's method. Returns a stability-map-like result
+    (``u_cr``, ``omega_cr``, ``kind``), or ``None`` where this does not apply (stable
+    everywhere or unstable at t = 0, divergence, more than one mode growing at b, a jump
+    between modes) and the caller bisects on dense spectra."""
+    from scipy.optimize import brentq
+
+    def grows(lam):
+        return lam.real > ATOL + RTOL * np.abs(lam)
+
+    a = b = None
+    for t in np.linspace(0.0, 1.0, max(int(n_scan), 2)):
+        omega(t)
+        if np.any(grows(judged[float(t)])):
+            b = float(t)
+            break
+        a = float(t)
+    if a is None or b is None:
+        return None
+    g = judged[b][grows(judged[b])]
+    lam_b = complex(g[int(np.argmax(g.real))])
+    if abs(lam_b.imag) <= 1e-9 * max(1.0, abs(lam_b)):  # a real eigenvalue: divergence
+        return None
+    # every mode growing at b is the followed one (its conjugate, or its copy in a mirror
+    # image block), so no other mode crossed in [a, b]
+    if np.any(np.minimum(np.abs(g - lam_b), np.abs(g - lam_b.conjugate()))
+              > 1e-6 * abs(lam_b)):
+        return None
+    followed = {b: lam_b}
+    band = {}
+
+    def f(t):
+        t = float(t)
+        if t not in followed:
+            near = min(followed, key=lambda v: abs(v - t))
+            s, e = states.eq(lo + t * width)
+            lin = linearise(s, e)
+            followed[t] = complex(eigenvalues_near(lin, followed[near], k=4)[0])
+            band[t] = lin.omega_resolved
+        return followed[t].real
+
+    fa, fb = f(a), f(b)
+    if not fa <= 0.0 < fb:
+        return None
+    tc = brentq(f, a, b, xtol=xtol_t, rtol=4 * np.finfo(float).eps)
+    lam_c = complex(f(tc) + 1j * followed[tc].imag)
+    w = abs(lam_c.imag)
+    # a true crossing, not a jump between two modes: Re λ at the root is what its slope
+    # over the scan step times the tolerance allows
+    slope = (fb - fa) / (b - a)
+    if abs(lam_c.real) > 4 * slope * xtol_t + ATOL + RTOL * abs(lam_c):
+        return None
+    if resolved_only and w > band.get(tc, np.inf):
+        return None
+    if max_frequency is not None and abs(lam_c) > max_frequency:
+        return None
+    return types.SimpleNamespace(u_cr=tc, omega_cr=w, kind="flutter")
 
 
 def critical_flow_speed(sys: TubeSystem, u_max: float, *, u_min: float = 0.0, **kw):
