@@ -98,3 +98,26 @@ def test_modes_and_critical_tip_load(tmp_path, monkeypatch, capsys):
     crit = json.loads(capsys.readouterr().out)
     assert crit["kind"] == "divergence" and crit["unit"] == "N"
     assert crit["value"] == pytest.approx(-math.pi**2 * EI / (4 * 0.5**2), rel=0.02)
+
+
+def test_critical_warns_when_its_mode_is_not_resolved(tmp_path, monkeypatch, capsys):
+    """The flagship hose on 6 elements: its flutter mode (≈ 1.2 Hz) lies above the 1.1 Hz
+    this grid resolves at 8 elements per wavelength, and its critical speed is 12 % below
+    the converged one (docs/theory/discretisation.md §9) — `critical` must say so; on 20
+    elements it is resolved and no warning is given."""
+    import json
+    from pathlib import Path
+
+    monkeypatch.setenv("FLEXITUBE_CACHE_DIR", "")
+    text = (Path(__file__).parents[1] / "examples" / "garden_hose_flutter.toml").read_text()
+    assert "elements = 40" in text
+    out = {}
+    for n in (6, 20):
+        case = tmp_path / f"hose{n}.toml"
+        case.write_text(text.replace("elements = 40", f"elements = {n}"))
+        assert run(["critical", str(case), "--param", "fluid.speed", "--json"]) == 0
+        out[n] = json.loads(capsys.readouterr().out)
+    assert out[6]["kind"] == out[20]["kind"] == "flutter"
+    assert any("fewer than 8 elements per wavelength" in w for w in out[6]["warnings"])
+    assert not any("elements per wavelength" in w for w in out[20]["warnings"])
+    assert out[6]["value"] < 0.95 * out[20]["value"]

@@ -702,8 +702,9 @@ def critical_value(case: Case, key: str | None = None, *, low: float | None = No
     given, the interval is doubled from max(2 × the case value, 1) until stability is lost
     (at most 6 doublings).
     """
+    from flexitube.dynamics import bloch
     from flexitube.dynamics.bloch import ELEMENTS_PER_WAVELENGTH
-    from flexitube.dynamics.linearise import SteadyStates, critical_parameter
+    from flexitube.dynamics.linearise import SteadyStates, bands_at_rest, critical_parameter
 
     key = key or case.critical.param
     base = case.numeric(key)
@@ -749,13 +750,25 @@ def critical_value(case: Case, key: str | None = None, *, low: float | None = No
     what = f"flutter at {freq:.4g} Hz" if kind == "flutter" else "divergence"
     extra = f" (u = {groups['u']:.4g}, β = {groups['beta']:.3g})" if groups else ""
     warnings = []
+    s_c, e_c = states.eq(xc)
+    w8, w_top = bands_at_rest(s_c, e_c.state)
+    if kind == "flutter" and found.frequency > w8:
+        warnings.append(
+            f"the critical mode ({freq:.4g} Hz) has fewer than {ELEMENTS_PER_WAVELENGTH} "
+            f"elements per wavelength (this grid resolves up to {w8 / (2 * np.pi):.4g} Hz): "
+            "its critical value is a coarse estimate; refine discretisation.elements")
     if found.unresolved is not None:
         x_u, g_u, w_u = found.unresolved
+        if w_u > bloch.SECOND_SPECTRUM_FRACTION * bloch.shear_cutoff(s_c.tube):
+            what = ("in the second (shear) spectrum, which no grid judges: its damping "
+                    "rate at the open end is tiny and of either sign on every grid")
+        else:
+            what = (f"with fewer than {ELEMENTS_PER_WAVELENGTH} elements per wavelength: "
+                    "refine discretisation.elements to resolve it")
         warnings.append(
-            f"a mode above the band this grid resolves ({w_u / (2 * np.pi):.4g} Hz; "
-            f"fewer than {ELEMENTS_PER_WAVELENGTH} elements per wavelength) grows at "
-            f"{g_u:.3g} 1/s from {key} = {x_u:.4g}{u}: its damping is a discretisation "
-            "error, not physics (docs/theory/discretisation.md §9); refine "
-            "discretisation.elements to resolve it")
+            f"a mode above the band in which this grid judges stability "
+            f"({w_u / (2 * np.pi):.4g} Hz, band {w_top / (2 * np.pi):.4g} Hz) grows at "
+            f"{g_u:.3g} 1/s from {key} = {x_u:.4g}{u}; it is {what} "
+            "(docs/theory/discretisation.md §9)")
     return CriticalResult(key, float(xc), unit, kind, float(freq), [lo, float(b)], groups,
                           f"critical {key} = {xc:.6g}{u}: {what}{extra}{tail}", warnings)

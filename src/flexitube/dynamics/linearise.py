@@ -173,10 +173,20 @@ _REST_BANDS: collections.OrderedDict = collections.OrderedDict()
 
 def _rest_band(sys: TubeSystem, state: State) -> float:
     """The stability band (rad/s) of ``sys`` at ``state``'s configuration and multipliers
-    without flow. Memoised on the exact inputs (the bytes of every value, the structure):
-    the equations do not depend on the inflow other than through the flux, so the inflow is
-    left out of the key and a flow sweep computes the band once."""
-    from flexitube.dynamics.bloch import stability_band, symbol
+    without flow (:func:`bands_at_rest`)."""
+    return bands_at_rest(sys, state)[1]
+
+
+def bands_at_rest(sys: TubeSystem, state: State) -> tuple[float, float]:
+    """(resolved, judged) bands (rad/s) of ``sys`` at ``state``'s configuration and
+    multipliers without flow: the frequency of the bending branch at
+    ``bloch.ELEMENTS_PER_WAVELENGTH`` elements per wavelength
+    (:func:`flexitube.dynamics.bloch.resolved_frequency`) and the top of the band in which
+    stability is judged (:func:`flexitube.dynamics.bloch.stability_band`). Memoised on the
+    exact inputs (the bytes of every value, the structure): the equations do not depend on
+    the inflow other than through the flux, so the inflow is left out of the key and a flow
+    sweep computes the bands once."""
+    from flexitube.dynamics.bloch import resolved_frequency, stability_band, symbol
     from flexitube.dynamics.system import Inflow
 
     key_of = (dataclasses.replace(sys, inflow=Inflow(), inflow_factor=1.0), state.config,
@@ -190,7 +200,8 @@ def _rest_band(sys: TubeSystem, state: State) -> float:
     key = (treedef, h.hexdigest())
     if key not in _REST_BANDS:
         _, rest = dv.residual_and_jacobian(sys, state.config, state.mu, 0.0, 0.0)
-        _REST_BANDS[key] = stability_band(symbol(sys, rest), sys.tube)
+        sym = symbol(sys, rest)
+        _REST_BANDS[key] = (resolved_frequency(sym), stability_band(sym, sys.tube))
         while len(_REST_BANDS) > 64:
             _REST_BANDS.popitem(last=False)
     _REST_BANDS.move_to_end(key)
