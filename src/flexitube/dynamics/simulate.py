@@ -239,6 +239,7 @@ class Simulation:
         self.save_every, self.chunk_frames = int(save_every), int(chunk_frames)
         self.n_frames = n_steps // self.save_every + 1
         self.watch = bool(check_wellposed) and _watch(system)
+        self.check_flow = bool(check_wellposed) and system.has_fluid
         if hasattr(integrator, "prepare"):  # e.g. room for the implicit solver's Jacobian
             state0 = integrator.prepare(system, state0)
         work = {k: jnp.zeros((), dtype=jnp.float64) for k in WORK_KINDS}
@@ -299,6 +300,10 @@ class Simulation:
                                                  int(frames["newton_iterations"].max()))
             stats["newton_failures"] += int(frames["newton_failures"].sum())
             event = _first_event(system, frames, dt) if watch else None
+            if self.check_flow:
+                flow = _flow_event(system, frames)
+                if flow is not None and (event is None or flow[0] < event[0]):
+                    event = flow
             if event is not None:
                 # stop at the first ill-posed / step-unstable instant: later frames are not
                 # physics
@@ -379,6 +384,33 @@ def _first_event(system: TubeSystem, frames: dict, dt: float):
     if kb is not None:
         return kb, _illposed_status(system, frames, kb)
     return None
+
+
+def _flow_event(system: TubeSystem, frames: dict):
+    """(frame index, status message) of the first saved frame at which an element violates
+    the shear or axial short-wave condition (:func:`flexitube.dynamics.wellposed.
+    flow_margins`, with the frame's flow speed, pressure and area); ``None`` if none (only
+    frames with a finite state)."""
+    from flexitube.dynamics.wellposed import flow_ill_posed_message, flow_margins
+
+    finite = np.isfinite(frames["position"]).all(axis=tuple(range(1, frames["position"].ndim)))
+    n_ok = int(np.argmin(finite)) if not finite.all() else len(finite)
+    if n_ok == 0:
+        return None
+    U, p, A = (frames[k][:n_ok] for k in ("flow_speed", "pressure", "area"))
+    shear, axial = flow_margins(system.tube, U, p, A)
+    found = []  # (frame, element, which, margins) of each condition's first violation
+    for which, m in (("shear", shear), ("axial", axial)):
+        bad = np.argwhere(m < 0)
+        if bad.size:
+            found.append((int(bad[0][0]), int(bad[0][1]), which, m))
+    if not found:
+        return None
+    k, e, which, m = min(found, key=lambda f: f[0])
+    return k, flow_ill_posed_message(system.tube, which=which, margin=float(m[k, e]),
+                                     s=float(system.s_element()[e]),
+                                     t=float(frames["time"][k]), speed=float(U[k, e]),
+                                     p=float(p[k, e]))
 
 
 def _flow_speed(system: TubeSystem, t: float):

@@ -115,6 +115,75 @@ def ill_posed_message(tube, *, K: float, s: float, t: float, p: float,
             f"|a_curvature| must stay below EI/(2 A0 |p|) = {limit:.3g} m^2 at this pressure)")
 
 
+# --------------------------------------------------------------------------- shear, axial
+# The other two short-wave conditions of the straight flowing tube (docs/theory/
+# discretisation.md §8.1): the lateral (shear) branch of (T1) has the characteristic speeds
+# c± = [MU ± √((m + M)(k'GA − P_eff) − mMU²)]/(m + M), real iff
+#
+#     (1 − β) M U² < k'GA − P_eff,          P_eff = A0(1 + a_Γ) p,   β = M/(m + M),
+#
+# and the axial branch (L1), m ω² + M a_Γ² (ω − Uk)² = (EA − 2A0 a_Γ p) k², has real speeds iff
+#
+#     m M a_Γ² U² / (m + M a_Γ²) < EA − 2 A0 a_Γ p.
+#
+# Beyond either, every short wave grows, at a rate ∝ k (Hadamard): a discrete model blows up
+# at the grid scale. Applied element by element with the local area, pressure and speed of
+# the fluid relative to the wall (frozen coefficients; a_Γ of the law at the straight state).
+
+
+def flow_margins(tube, flow_speed, pressure, area=None):
+    """(shear, axial) margins (N, arrays like ``flow_speed``) of the short-wave conditions
+    above: k'GA − P_eff − (1 − β)MU² and EA − 2A a_Γ p − m M a_Γ² U²/(m + M a_Γ²), at the
+    fluid's speed ``flow_speed`` relative to the wall (m/s), gauge pressure ``pressure``
+    (Pa) and flow ``area`` (m², default A0), M = ρA. Well posed where both are > 0; for
+    k'GA, EA the smaller lateral and the axial stiffness of the wall."""
+    import numpy as np
+
+    A0, aG, _ = area_coefficients(tube.area_law)
+    A = np.full_like(np.asarray(flow_speed, float), A0) if area is None else np.asarray(area)
+    U2 = np.asarray(flow_speed, float) ** 2
+    p = np.asarray(pressure, float)
+    S = np.asarray(tube.shear_stiffness, float)
+    m = float(tube.mass_per_length)
+    M = float(tube.fluid_density) * A
+    shear = float(S[1:].min()) - A * (1.0 + aG) * p - m * M / (m + M) * U2
+    Ma = M * aG**2
+    axial = float(S[0]) - 2.0 * A * aG * p - np.where(Ma > 0, m * Ma / (m + Ma), 0.0) * U2
+    return shear, axial
+
+
+def critical_flow_speeds(tube, pressure: float = 0.0) -> tuple[float, float]:
+    """(shear, axial) flow speeds (m/s) above which the straight tube at gauge pressure
+    ``pressure`` (Pa) is ill posed (:func:`flow_margins` = 0; inf where the branch has no
+    threshold, e.g. the axial one when a_Γ = 0, nan where it is ill posed at rest)."""
+    import numpy as np
+
+    s0, a0 = flow_margins(tube, 0.0, pressure)
+    s1, a1 = flow_margins(tube, 1.0, pressure)
+    out = []
+    for at_rest, slope in ((float(s0), float(s0 - s1)), (float(a0), float(a0 - a1))):
+        if at_rest <= 0:
+            out.append(float("nan"))
+        else:
+            out.append(float(np.sqrt(at_rest / slope)) if slope > 0 else float("inf"))
+    return out[0], out[1]
+
+
+def flow_ill_posed_message(tube, *, which: str, margin: float, s: float, t: float,
+                           speed: float, p: float) -> str:
+    """One-line explanation of a negative :func:`flow_margins` margin (N) ``which`` ('shear'
+    or 'axial') at arc length ``s`` (m), time ``t`` (s), flow speed ``speed`` (m/s) and
+    pressure ``p`` (Pa)."""
+    u_s, u_a = critical_flow_speeds(tube, p)
+    limit = u_s if which == "shear" else u_a
+    law = ("(1 - beta) M U^2 < k'GA - P_eff" if which == "shear"
+           else "m M a_stretch^2 U^2/(m + M a_stretch^2) < EA - 2 A0 a_stretch p")
+    return (f"ill-posed (short waves grow without bound): the {which} waves need {law}; "
+            f"margin {margin:.3g} N < 0 at s = {s:.3g} m, t = {t:.4g} s, flow speed "
+            f"{speed:.4g} m/s (limit {limit:.4g} m/s at p = {p:.4g} Pa; "
+            "docs/theory/discretisation.md §8.1)")
+
+
 # --------------------------------------------------------------------------- time step
 # The implicit midpoint integrator applies the constraint force Δt G(q_k)ᵀμ_k at the time
 # node (SHAKE/RATTLE, docs/theory/discretisation.md §5), so the curvature part of the pressure
