@@ -87,12 +87,13 @@ def test_inflow_follows_bernoulli_and_splits_the_budget(name):
     assert np.abs(flux - (A0 * Ut)[:, None]).max() < 1e-5 * A0 * U
     assert np.abs(sol["position"][:, :, 1:]).max() < 1e-12  # the pipe does not bend
     # the pressure of frame k is the multiplier of the step from t_k (SHAKE: centred at t_k);
-    # U' jumps at T_RAMP, so that frame is not compared; nor is frame 0, whose multiplier is
-    # the first step's half impulse (the run starts from the continuous momentum; documented
-    # in docs/user/results.md)
+    # U' jumps at T_RAMP, so that frame is not compared. Frame 0 is: the run starts from
+    # the continuous momentum, so the first step's impulse stands for half a step and its
+    # multiplier is reported doubled (docs/theory/discretisation.md §5; it used to be half
+    # the physical pressure)
     s_el = sol.static["s_element"]
     p_ref = P_EXT + RHO * dUt[:, None] * (1.0 - s_el[None, :])
-    keep = (np.abs(t - T_RAMP) > 1e-12) & (t > 0)
+    keep = np.abs(t - T_RAMP) > 1e-12
     err = np.abs(sol["pressure"] - p_ref)[keep].max()
     assert err < 1e-9 * (P_EXT + RHO * U / T_RAMP), err  # measured ≈ 4e-12 relative
     # energy budget split between the ends (closed forms integrated exactly, U piecewise
@@ -184,3 +185,24 @@ def test_user_area_function_runs_the_whole_model():
     assert np.abs(r_b[-1, 2]) > 1e-3  # the hose does sag
     # the law acts: the pressure varies along the sagging hose with the area (Bernoulli)
     assert np.ptp(mu_b) > 1e-3 * np.abs(mu_b).max()
+
+
+def test_a_run_from_an_equilibrium_saves_its_pressure_from_the_first_frame():
+    # a hanging hose with flow and a stretch-dependent area: the pressure of the steady state
+    # varies along it (hydrostatic head, Bernoulli); a run started there stays there, so
+    # every saved pressure, the first one included, is the equilibrium's to the Newton
+    # tolerance. (The first frame used to hold half of it: the run starts from the
+    # continuous momentum and the first step's multiplier stands for half a step's impulse,
+    # docs/theory/discretisation.md §5.)
+    from flexitube.dynamics import equilibrium
+
+    tube = Tube.hollow_circular(inner_radius=0.008, outer_radius=0.011, youngs_modulus=5e6,
+                                wall_density=1200.0, fluid_density=1000.0, a_stretch=-0.5)
+    s = tube_system(tube, 1.0, 10, inflow=Inflow.constant_speed(2.0), outlet_pressure=300.0,
+                    gravity=[-9.81, 0.0, 0.0])
+    eq = equilibrium(s, steps=4)
+    p_eq = -np.asarray(eq.state.mu)
+    assert np.ptp(p_eq) > 5e3  # Pa: ≈ ρ g L of head along the hose
+    sol = simulate(s, ImplicitMidpoint(1e-3), eq.state, t1=5e-3)
+    err = np.abs(sol["pressure"] - p_eq[None, :]).max(axis=1)
+    assert np.all(err < 1e-9 * np.abs(p_eq).max()), err  # measured 1.3e-11 relative

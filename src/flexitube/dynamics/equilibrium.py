@@ -201,7 +201,8 @@ def steady_state(sys: TubeSystem, cfg: Config, mu, flux: float, t: float = 0.0, 
     cfg_j = Config(as_j(cfg.r), as_j(cfg.q), as_j(cfg.chi), as_j(cfg.vref))
     p = Tangent(as_j(pr), as_j(pw), as_j(pchi if sys.has_fluid else np.zeros(nn)))
     zero = Tangent(jnp.zeros((nn, 3)), jnp.zeros((N, 3)), jnp.zeros(nn))
-    state = State(jnp.asarray(t, dtype=jnp.float64), cfg_j, p, as_j(mu), zero)
+    state = State(jnp.asarray(t, dtype=jnp.float64), cfg_j, p, as_j(mu), zero,
+                  np.asarray(True))
     return state, tuple(np.asarray(b) for b in blocks)
 
 

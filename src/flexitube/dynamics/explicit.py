@@ -179,7 +179,8 @@ class ExplicitVerlet:
         cfg, p = self._drift(sys, state.config, state.momentum, 0.5 * h)
         p, work = self._kick(sys, cfg, p, state.t + 0.5 * h)
         cfg1, p1 = self._drift(sys, cfg, p, 0.5 * h)
-        return (State(state.t + h, cfg1, p1, state.mu, self._no_increment(state)),
+        return (State(state.t + h, cfg1, p1, state.mu, self._no_increment(state),
+                      jnp.zeros((), bool)),
                 self._info(state, work))
 
     def advance(self, sys: TubeSystem, state: State, n):
@@ -220,7 +221,8 @@ class ExplicitVerlet:
                 return cfg, p, t + h, add(w, dw)
 
             cfg, p, t, w = jax.lax.fori_loop(0, n, body, (cfg, p, state.t, work0))
-            return State(t, cfg, p, state.mu, self._no_increment(state)), w
+            return State(t, cfg, p, state.mu, self._no_increment(state),
+                         jnp.zeros((), bool)), w
 
         return jax.lax.cond(n > 0, merged, lambda _: (state, work0), None)
 

@@ -87,8 +87,8 @@ def _midpoint_forces(sys, cfg0, cfg1, t0, dt):
 
 
 @partial(jax.tree_util.register_dataclass,
-         data_fields=["t", "config", "momentum", "mu", "increment", "newton", "history",
-                      "filled"], meta_fields=[])
+         data_fields=["t", "config", "momentum", "mu", "increment", "fresh", "newton",
+                      "history", "filled"], meta_fields=[])
 @dataclasses.dataclass(frozen=True)
 class ImplicitState(State):
     """A :class:`~flexitube.dynamics.state.State` that also carries the implicit integrator's
@@ -104,7 +104,8 @@ class ImplicitState(State):
 
     def without_cache(self) -> State:
         """The plain :class:`State` (drops the solver cache)."""
-        return State(self.t, self.config, self.momentum, self.mu, self.increment)
+        return State(self.t, self.config, self.momentum, self.mu, self.increment,
+                     self.fresh)
 
 
 _JACOBIAN = ("reuse", "step", "iteration")
@@ -240,7 +241,8 @@ class ImplicitMidpoint:
         cache = empty_cache(lay, sys.cyclic, dtype)
         history = np.zeros((2, lay.n_cells, lay.cell), dtype)
         return ImplicitState(state.t, state.config, state.momentum, state.mu,
-                             state.increment, cache, history, np.zeros((), np.int32))
+                             state.increment, np.asarray(state.fresh), cache, history,
+                             np.zeros((), np.int32))
 
     def step(self, sys: TubeSystem, state: State):
         """One step t → t + dt. Returns (new state, info dict with 'mu' at t, 'iterations',
@@ -314,13 +316,19 @@ class ImplicitMidpoint:
         else:
             X, (it, err, ok, (p1, a0, work), cache, nj) = solve(None, X0)
         cfg1, mu = cfg_of(X)
+        if sys.has_fluid:
+            # from a continuous momentum the step's constraint impulse Δt Gᵀμ₀ stands for
+            # half a step's, (Δt/2) Gᵀp(t₀): the same step as from the consistent discrete
+            # momentum p₀ − (Δt/2) Gᵀμ(t₀) with μ(t₀) = 2μ₀ (docs/theory/discretisation.md §5)
+            mu = jnp.where(state.fresh, 2.0 * mu, mu)
         dr, xi, dchi, _ = from_cells(lay, sys, X)
+        stepped = jnp.zeros((), bool)
         if cache is not None:
             hist = jnp.stack([Xk, state.history[0]])
-            new = ImplicitState(t0 + dt, cfg1, p1, mu, Tangent(dr, xi, dchi), cache, hist,
-                                jnp.minimum(state.filled + 1, 3))
+            new = ImplicitState(t0 + dt, cfg1, p1, mu, Tangent(dr, xi, dchi), stepped, cache,
+                                hist, jnp.minimum(state.filled + 1, 3))
         else:
-            new = State(t0 + dt, cfg1, p1, mu, Tangent(dr, xi, dchi))
+            new = State(t0 + dt, cfg1, p1, mu, Tangent(dr, xi, dchi), stepped)
         # generalised reaction force on the prescribed inlet label (its DEL residual / Δt)
         reaction = -a0 / dt if (sys.has_fluid and sys.open_flow) else jnp.zeros(())
         info = {"mu": mu, "iterations": it, "converged": ok, "error": err,

@@ -26,7 +26,7 @@ from flexitube.model.rotations import quat_exp
 
 
 @partial(jax.tree_util.register_dataclass,
-         data_fields=["t", "config", "momentum", "mu", "increment"], meta_fields=[])
+         data_fields=["t", "config", "momentum", "mu", "increment", "fresh"], meta_fields=[])
 @dataclasses.dataclass(frozen=True)
 class State:
     """Integrator state at time ``t`` (s).
@@ -36,7 +36,11 @@ class State:
     * ``momentum`` -- discrete momenta (N s at nodes; body angular momentum N m s per element;
       fluid-label momenta kg/(m s));
     * ``mu`` -- pressure multiplier μ = −p (Pa) per element at ``t`` (from the last step);
-    * ``increment`` -- the last step's increments (Newton predictor).
+    * ``increment`` -- the last step's increments (Newton predictor);
+    * ``fresh`` -- (bool) the momentum is the continuous one, ∂L/∂v at ``t``, not a step's
+      (a state built by :func:`initial_state` or an equilibrium): the first step's
+      constraint impulse then covers half a step, so its multiplier is half the pressure
+      at ``t`` and is reported doubled (docs/theory/discretisation.md §5).
     """
 
     t: jax.Array
@@ -44,6 +48,7 @@ class State:
     momentum: Tangent
     mu: jax.Array
     increment: Tangent
+    fresh: jax.Array = dataclasses.field(default_factory=lambda: np.asarray(False))
 
 
 def reference_config(sys: TubeSystem) -> Config:
@@ -195,7 +200,7 @@ def initial_state(sys: TubeSystem, *, position=None, quaternion=None, velocity=N
         p = _momentum(sys, cfg, v)
     mu = jnp.full(sys.n_elements, -sys.outlet_pressure if sys.open_flow else 0.0,
                   dtype=jnp.float64)
-    return State(t0, cfg, p, mu, dd.zeros_tangent(sys))
+    return State(t0, cfg, p, mu, dd.zeros_tangent(sys), np.asarray(True))
 
 
 def rotate_about(q, axis_angle):
