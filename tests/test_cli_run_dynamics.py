@@ -56,6 +56,22 @@ def test_run_rings_at_the_first_bending_frequency(tmp_path, monkeypatch, capsys)
     assert capsys.readouterr().out.startswith("oscillating at")
 
 
+def test_run_whose_newton_solves_fail_is_a_failure(tmp_path, monkeypatch, capsys):
+    """The ringing hose with one Newton iteration per step: no step from the perturbed
+    state converges, so the run fails at once — status "failed", the reason in one line,
+    exit 1, and only the frame computed before the failed step kept (no state that is not
+    a solution of the scheme is written)."""
+    monkeypatch.setenv("FLEXITUBE_CACHE_DIR", "")
+    case = tmp_path / "one_iteration.toml"
+    case.write_text(CASE.replace("time_step = 0.01", "time_step = 0.01\nmax_iterations = 1"))
+    assert run(["run", str(case), "--out", str(tmp_path / "out"), "--quiet"]) == 1
+    line = capsys.readouterr().out.strip()
+    assert line.startswith("failed: Newton did not converge") and "\n" not in line
+    ds = load(tmp_path / "out")
+    assert ds.attrs["status"] == "failed" and "Newton did not converge" in ds.attrs["error"]
+    assert ds.sizes["time"] == 1 and np.isfinite(ds["position"].values).all()
+
+
 LOADED = """\
 [tube]
 length = 0.5

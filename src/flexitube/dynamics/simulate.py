@@ -304,6 +304,9 @@ class Simulation:
                 flow = _flow_event(system, frames)
                 if flow is not None and (event is None or flow[0] < event[0]):
                     event = flow
+            failed = _newton_event(self.integrator, frames, save_every)
+            if failed is not None and (event is None or failed[0] < event[0]):
+                event = failed
             if event is not None:
                 # stop at the first ill-posed / step-unstable instant: later frames are not
                 # physics
@@ -340,9 +343,13 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
     """Generator of frame chunks (dict of NumPy arrays, leading axis = frame) from
     ``state0.t`` to ``t1`` (s), one frame every ``save_every`` steps (the first frame is the
     initial state). The generator's return value (``StopIteration.value``) is the final
-    :class:`State` at t1 and the run statistics. ``check_wellposed`` (default on; only
-    active when the flow area depends on the curvature) stops the run with an "ill-posed …"
-    or "time step too large …" status (module docstring). The loop of a tube structure is
+    :class:`State` at t1 and the run statistics. A Newton solve that does not converge
+    stops the run with a "Newton did not converge …" status, keeping the frames computed
+    before it. ``check_wellposed`` (default on) stops it with an "ill-posed …" status where
+    the flow is faster than the shear or axial waves allow
+    (:func:`flexitube.dynamics.wellposed.flow_margins`) and, when the flow area depends on
+    the curvature, where K_eff < 0 or with a "time step too large …" status (module
+    docstring). The loop of a tube structure is
     compiled once, whatever ``t1``, ``save_every`` or the values of the system
     (:class:`Simulation`)."""
     return Simulation(system, integrator, state0, t1=t1, save_every=save_every,
@@ -384,6 +391,22 @@ def _first_event(system: TubeSystem, frames: dict, dt: float):
     if kb is not None:
         return kb, _illposed_status(system, frames, kb)
     return None
+
+
+def _newton_event(integrator, frames: dict, save_every: int):
+    """(frame index, status message) of the first frame whose steps include a Newton solve
+    that did not converge (the frame's state itself was computed before it, so it is kept;
+    the next one is not physics); ``None`` if every solve converged."""
+    bad = np.flatnonzero(frames["newton_failures"] > 0)
+    if not bad.size:
+        return None
+    k = int(bad[0])
+    n = int(frames["newton_failures"][k])
+    tol, it = getattr(integrator, "tol", None), getattr(integrator, "max_iter", None)
+    limits = "" if tol is None else f" (tolerance {tol:g}, at most {it} iterations)"
+    return k, (f"Newton did not converge in {n} of the {save_every} steps after "
+               f"t = {float(frames['time'][k]):.6g} s{limits}: reduce the time step or "
+               "allow more iterations")
 
 
 def _flow_event(system: TubeSystem, frames: dict):
