@@ -46,7 +46,26 @@ def error(data) -> str:
          "boundary.start: must be one of 'clamped', 'pinned', 'free', 'clamped-sliding', "
          "'pinned-sliding', got 'clampd' (did you mean 'clamped'?)"),
         ({"loads": {"gravity": [0, -9.81]}},
-         "loads.gravity: must be a list of 3 numbers [x, y, z] (unit: m/s^2), got [0, -9.81]"),
+         "loads.gravity: must be a list of 3 finite numbers [x, y, z] (unit: m/s^2), got "
+         "[0, -9.81]"),
+        # NaN and ±inf are not physical numbers: every float key, vector and table refuses them
+        ({"loads": {"gravity": [0.0, float("inf"), 0.0]}},
+         "loads.gravity: must be a list of 3 finite numbers [x, y, z] (unit: m/s^2), got "
+         "[0.0, inf, 0.0]"),
+        ({"initial": {"origin": [float("nan"), 0.0, 0.0]}},
+         "initial.origin: must be a list of 3 finite numbers [x, y, z] (unit: m), got "
+         "[nan, 0.0, 0.0]"),
+        ({"fluid": {"speed": float("nan")}},
+         "fluid.speed: must be a finite number or a list of finite [time (s), value] pairs "
+         "with increasing times (unit: m/s), got nan"),
+        ({"fluid": {"flux": [[0.0, 0.0], [1.0, float("-inf")]]}},
+         "fluid.flux: must be a finite number or a list of finite [time (s), value] pairs "
+         "with increasing times (unit: m^3/s), got [[0.0, 0.0], [1.0, -inf]]"),
+        ({"tube": {"natural_curvature": [0.0, 0.0, float("inf")]}},
+         "tube.natural_curvature: must be a list of 3 finite numbers [x, y, z] (unit: 1/m), "
+         "got [0.0, 0.0, inf]"),
+        ({"tube": {"length": float("inf")}}, "tube.length: must be a finite number (unit: m), "
+         "got inf"),
         ({"loads": {"point": [{"forse": [1, 0, 0]}]}},
          "loads.point[0].forse: unknown key; did you mean 'force'?"),
         ({"loads": {"point": [{"s": 2.0}]}},
@@ -56,8 +75,8 @@ def error(data) -> str:
         ({"fluid": {"speed": 3.0, "flux": 1e-3}},
          "fluid.flux: give either fluid.speed or fluid.flux, not both"),
         ({"fluid": {"speed": [[0.0, 1.0], [0.0, 2.0]]}},
-         "fluid.speed: must be a number or a list of [time (s), value] pairs with increasing "
-         "times (unit: m/s), got [[0.0, 1.0], [0.0, 2.0]]"),
+         "fluid.speed: must be a finite number or a list of finite [time (s), value] pairs "
+         "with increasing times (unit: m/s), got [[0.0, 1.0], [0.0, 2.0]]"),
         ({"fluid": {"speed": 2.0}, "boundary": {"flow": "closed"}},
          'fluid.speed: must be 0 with boundary.flow = "closed", got 2.0'),
         ({"tube": {"inner_radius": 0.0}},

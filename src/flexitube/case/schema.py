@@ -46,32 +46,37 @@ def _is_number(x) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool)
 
 
+def _is_finite(x) -> bool:
+    return _is_number(x) and math.isfinite(x)
+
+
 def _vec3(value):
-    """Accept a list of three numbers; return a tuple of floats."""
-    if isinstance(value, list | tuple) and len(value) == 3 and all(map(_is_number, value)):
+    """Accept a list of three finite numbers; return a tuple of floats."""
+    if isinstance(value, list | tuple) and len(value) == 3 and all(map(_is_finite, value)):
         return tuple(float(v) for v in value)
-    raise _custom("must be a list of 3 numbers [x, y, z]")
+    raise _custom("must be a list of 3 finite numbers [x, y, z]")
 
 
 def _scalar_or_vec3(value):
-    """Accept one number (broadcast to 3 components) or a list of three numbers."""
-    if _is_number(value):
+    """Accept one finite number (broadcast to 3 components) or a list of three."""
+    if _is_finite(value):
         return (float(value),) * 3
-    if isinstance(value, list | tuple) and len(value) == 3 and all(map(_is_number, value)):
+    if isinstance(value, list | tuple) and len(value) == 3 and all(map(_is_finite, value)):
         return tuple(float(v) for v in value)
-    raise _custom("must be a number or a list of 3 numbers")
+    raise _custom("must be a finite number or a list of 3 finite numbers")
 
 
 def _schedule(value):
-    """A constant (number) or a piecewise-linear table [[t0, v0], [t1, v1], …], t increasing."""
-    if _is_number(value):
+    """A constant or a piecewise-linear table [[t0, v0], [t1, v1], …], t increasing; finite."""
+    if _is_finite(value):
         return float(value)
-    msg = "must be a number or a list of [time (s), value] pairs with increasing times"
+    msg = ("must be a finite number or a list of finite [time (s), value] pairs with "
+           "increasing times")
     if not isinstance(value, list | tuple) or len(value) == 0:
         raise _custom(msg)
     rows = []
     for row in value:
-        if not (isinstance(row, list | tuple) and len(row) == 2 and all(map(_is_number, row))):
+        if not (isinstance(row, list | tuple) and len(row) == 2 and all(map(_is_finite, row))):
             raise _custom(msg)
         rows.append((float(row[0]), float(row[1])))
     times = [r[0] for r in rows]
