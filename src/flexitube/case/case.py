@@ -7,7 +7,7 @@ names the key, e.g.::
 
     tube.inner_radius: must be < tube.outer_radius (0.011 m), got 0.012
     tube.inner_radus: unknown key; did you mean 'inner_radius'?
-    fluid.speed: must be a number or a list of [time (s), value] pairs …, got 'fast'
+    fluid.speed: must be a finite number or a list of finite [time (s), value] pairs …, got 'fast'
 
 so the command line can print it on one line with exit code 2.
 """
