@@ -18,6 +18,8 @@ CASE = """\
 title = "cli hose"
 [fluid]
 speed = 5.0
+[initial]
+perturbation = 0.001
 [run]
 duration = 2.0
 """
@@ -112,6 +114,34 @@ def test_check_describes_the_case(case_file, capsys):
     assert "valid" in out and "β = 0.48" in out
     assert run(["check", str(case_file), "--resolved"]) == 0
     assert "[integrator]" in capsys.readouterr().out
+
+
+def test_check_compares_the_flow_with_the_classical_critical_speed(tmp_path, capsys):
+    # the hose with β = M/(M + m) = 0.5 (wall density chosen so): Gregory & Païdoussis'
+    # clamped–free u_cr = 9.3224 (validation.md §3); U = u / (L √(M/EI))
+    import math
+
+    M = 1000.0 * math.pi * 0.008**2
+    rho = M / (math.pi * (0.011**2 - 0.008**2))
+    EI = 5e6 * math.pi * (0.011**4 - 0.008**4) / 4
+    U_cr = 9.3224 / math.sqrt(M / EI)
+    for speed, perturbation, side, warned in ((6.0, 0.0, "above", True),
+                                              (6.0, 0.001, "above", False),
+                                              (3.0, 0.0, "below", False)):
+        p = tmp_path / "hose.toml"
+        p.write_text(f"[tube]\nwall_density = {rho!r}\n[fluid]\nspeed = {speed}\n"
+                     f"[initial]\nperturbation = {perturbation}\n")
+        assert run(["check", str(p)]) == 0
+        cap = capsys.readouterr()
+        line = next(x for x in cap.out.splitlines() if "classical model" in x)
+        u_cr = float(line.split("u_cr = ")[1].split()[0])
+        U = float(line.split("(U = ")[1].split()[0])
+        # printed to 4 digits
+        assert u_cr == pytest.approx(9.3224, abs=1e-3) and U == pytest.approx(U_cr, rel=2e-4)
+        assert "flutter" in line and f"is {side} it" in line
+        # above u_cr a straight, unperturbed tube stays straight: say so before running
+        assert ("stays straight" in cap.err or "starts straight" in cap.err) == warned
+        assert "\n" not in cap.err.strip()
 
 
 def test_results_commands(case_file, tmp_path, fake_engine, capsys):

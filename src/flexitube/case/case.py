@@ -485,6 +485,61 @@ class Case(CaseModel):
             "m": m,
         }
 
+    def classical_critical(self) -> dict | None:
+        """The first loss of stability of this case's tube in Païdoussis' classical model
+        (Euler–Bernoulli pipe, plug flow, docs/theory/classical.md) at the case's β and γ:
+        ``{"bc", "u_cr", "U_cr" (m/s), "kind", "u"}``, or ``None`` where that model does
+        not describe the case (not an open tube with through-flow, ends other than
+        clamped–free, pinned–pinned, clamped–clamped or clamped–pinned, gravity across the
+        tube, damping, point loads). Stable up to ``u_max`` = max(2u, 12): ``u_cr`` is
+        ``None``."""
+        from flexitube.stability.classical import (
+            BOUNDARY_CONDITIONS,
+            ClassicalModel,
+            ClassicalPipe,
+        )
+        from flexitube.stability.critical import stability_map
+
+        b = self.boundary
+        if b.topology != "open" or b.flow != "through" or self.fluid.density == 0:
+            return None
+        bc = f"{b.start}-{b.end}"
+        if bc not in BOUNDARY_CONDITIONS:
+            return None
+        if self.loads.point or self.loads.kelvin_voigt or self.loads.external_damping:
+            return None
+        g = self.dimensionless()
+        d, grav = self.initial.direction, self.loads.gravity
+        nd, ng = math.hypot(*d), math.hypot(*grav)
+        cos = sum(a * c for a, c in zip(d, grav, strict=True)) / (nd * ng) if ng else 0.0
+        if ng and abs(abs(cos) - 1.0) > 1e-9:
+            return None
+        gamma = g["gamma"] * (1.0 if cos >= 0 else -1.0)  # > 0 hanging, < 0 standing
+        u_max = max(2.0 * g["u"], 12.0)
+        model = ClassicalModel(ClassicalPipe(bc=bc, beta=g["beta"], gamma=gamma), u_max=u_max)
+        res = stability_map(model.spectrum, u_max, du=0.25, xtol=1e-8, first_only=True)
+        scale = self.tube.length * math.sqrt(g["M"] / g["EI"])  # u = U · scale
+        u_cr = None if res.u_cr is None else float(res.u_cr)
+        return {"bc": bc, "u_cr": u_cr, "U_cr": None if u_cr is None else u_cr / scale,
+                "kind": res.kind, "u": g["u"], "u_max": u_max}
+
+    def stays_straight_above_critical(self) -> str | None:
+        """A warning (one line) when the flow is above the classical critical speed
+        (:meth:`classical_critical`) but the tube starts straight and unperturbed: a straight
+        tube is an equilibrium at every flow speed, so it stays straight; ``None``
+        otherwise."""
+        ini = self.initial
+        if ini.shape != "straight" or ini.perturbation > 0 or ini.perturbation_velocity > 0:
+            return None
+        ref = self.classical_critical()
+        if ref is None or ref["u_cr"] is None or ref["u"] <= ref["u_cr"]:
+            return None
+        return (f"the flow (u = {ref['u']:.4g}) is above the classical critical speed "
+                f"u_cr = {ref['u_cr']:.4g} ({ref['kind']}, U = {ref['U_cr']:.3g} m/s) of this "
+                "tube, but the tube starts straight and unperturbed, and a straight tube is an "
+                "equilibrium at any flow speed: set initial.perturbation (e.g. 0.001 m) to see "
+                "the instability")
+
     def results_dir(self, out=None) -> Path:
         """Where results go: ``out`` if given, else output.directory, else results/<name>."""
         if out is not None:

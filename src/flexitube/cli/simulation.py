@@ -80,6 +80,9 @@ def execute(case, out: Path | None, *, quiet: bool = False, engine=None):
     from flexitube.case.runner import as_case, run_case
 
     case = as_case(case)
+    warning = case.stays_straight_above_critical()
+    if warning is not None:
+        typer.echo(f"warning: {warning}", err=True)
     if engine is None:
         enable_compilation_cache()
     console = _console()
@@ -192,6 +195,19 @@ def check(
     )
     if wave is not None:
         typer.echo(f"  {describe(c, wave)}")
+    ref = c.classical_critical()
+    if ref is not None:
+        if ref["u_cr"] is None:
+            typer.echo(f"  classical model ({ref['bc']}, this β and γ): stable up to "
+                       f"u = {ref['u_max']:.4g}")
+        else:
+            side = "above" if g["u"] > ref["u_cr"] else "below"
+            typer.echo(f"  classical model ({ref['bc']}, this β and γ): {ref['kind']} at "
+                       f"u_cr = {ref['u_cr']:.4g} (U = {ref['U_cr']:.4g} m/s); this case's "
+                       f"u = {g['u']:.4g} is {side} it")
+    warning = c.stays_straight_above_critical()
+    if warning is not None:
+        typer.echo(f"warning: {warning}", err=True)
 
 
 def _modes_json(result) -> str:
