@@ -116,6 +116,33 @@ def test_check_describes_the_case(case_file, capsys):
     assert "[integrator]" in capsys.readouterr().out
 
 
+def test_output_paths_are_checked_before_any_work(case_file, tmp_path, fake_engine, capsys):
+    # a file where the results directory should be, or a directory that cannot be created:
+    # one line naming --out, exit 2, and no engine was even built
+    a_file = tmp_path / "a_file"
+    a_file.write_text("not a directory")
+    for out, needle in ((a_file, "--out: is an existing file"),
+                        (a_file / "sub", "--out: cannot be written")):
+        assert run(["run", str(case_file), "-o", str(out), "-q"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(f"flexitube: error: {needle}") and "\n" not in err, err
+    assert fake_engine == [] and a_file.read_text() == "not a directory"
+
+
+def test_rerun_replaces_the_earlier_runs_outputs_only(case_file, tmp_path, fake_engine):
+    out = tmp_path / "r"
+    assert run(["run", str(case_file), "-o", str(out), "-q"]) == 0
+    (out / "vtk").mkdir()
+    (out / "vtk" / "tube_000000.vtp").write_text("old frame")
+    (out / "tube.pvd").write_text("old series")
+    (out / "notes.txt").write_text("the user's own file")
+    assert run(["run", str(case_file), "-o", str(out), "-q"]) == 0
+    # the old VTK series is gone (this run wrote none), the user's file stays
+    assert not (out / "vtk").exists() and not (out / "tube.pvd").exists()
+    assert (out / "notes.txt").read_text() == "the user's own file"
+    assert load(out).attrs["status"] == "completed"
+
+
 def test_check_compares_the_flow_with_the_classical_critical_speed(tmp_path, capsys):
     # the hose with β = M/(M + m) = 0.5 (wall density chosen so): Gregory & Païdoussis'
     # clamped–free u_cr = 9.3224 (validation.md §3); U = u / (L √(M/EI))

@@ -120,6 +120,39 @@ def default_engine(case: Case) -> Engine:
     return engine(case)
 
 
+#: What a run writes into its results directory (a re-run replaces all of it).
+RUN_OUTPUTS = ("results.nc", "case.toml", "resolved.toml", "tube.pvd", "vtk")
+
+
+def prepare_directory(directory: Path, name: str) -> Path:
+    """The results ``directory``, created if needed and checked writable before any work
+    starts. If it holds an earlier run (a ``results.nc``), that run's outputs
+    (:data:`RUN_OUTPUTS`) are removed, so that no file of it (a VTK series) is left beside
+    the new ones; other files are never touched. ``name`` (the option or key that chose it) names the one-line error otherwise."""
+    import shutil
+
+    directory = Path(directory)
+    if directory.exists() and not directory.is_dir():
+        raise ParameterError(name, "is an existing file; give a directory for the results",
+                             str(directory))
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        probe = directory / ".flexitube-write-test"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise ParameterError(name, f"cannot be written ({exc.strerror or exc})",
+                             str(directory)) from None
+    if (directory / RUN_OUTPUTS[0]).is_file():  # an earlier run's directory, not any folder
+        for entry in RUN_OUTPUTS:
+            old = directory / entry
+            if old.is_dir() and not old.is_symlink():
+                shutil.rmtree(old)
+            elif old.exists() or old.is_symlink():
+                old.unlink()
+    return directory
+
+
 def run_case(case, out=None, *, progress: Callable[[float, float], None] | None = None,
              engine: Engine | None = None,
              on_compile: Callable[[str, float | None, bool], None] | None = None
@@ -139,8 +172,8 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
     from flexitube.viz.motion import summarise
 
     case = as_case(case)
-    directory = case.results_dir(out)
-    directory.mkdir(parents=True, exist_ok=True)
+    directory = prepare_directory(case.results_dir(out),
+                                  "--out" if out is not None else "output.directory")
     (directory / "case.toml").write_text(case.text, encoding="utf-8")
     (directory / "resolved.toml").write_text(case.to_toml(), encoding="utf-8")
     if engine is None:
