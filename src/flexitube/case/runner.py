@@ -128,7 +128,8 @@ def prepare_directory(directory: Path, name: str) -> Path:
     """The results ``directory``, created if needed and checked writable before any work
     starts. If it holds an earlier run (a ``results.nc``), that run's outputs
     (:data:`RUN_OUTPUTS`) are removed, so that no file of it (a VTK series) is left beside
-    the new ones; other files are never touched. ``name`` (the option or key that chose it) names the one-line error otherwise."""
+    the new ones; other files are never touched. ``name`` (the option or key that chose
+    it) names the one-line error otherwise."""
     import shutil
 
     directory = Path(directory)
