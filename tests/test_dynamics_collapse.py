@@ -196,12 +196,17 @@ def test_implicit_step_is_unstable_exactly_beyond_the_pressure_couple_limit():
     J = float(s.tube.rotary_inertia[2])
     w_int = math.sqrt(2 * abs(AK) * A0 * 1.0e5 / (J * float(s.ds) ** 2))
     assert 1.0 < w / w_int < 1.5
-    peak = {}
+    peak, status = {}, {}
     for f in (0.9, 1.1):
         s, integ, st0 = hose(f * 2.0 / w)
         sol = simulate(s, integ, st0, t1=300 * float(integ.dt), save_every=10,
                        chunk_frames=31, throw=False, check_wellposed=False)
         k = np.abs(sol.frames["strain_Omega"][..., 1:]).max(axis=(1, 2))
         peak[f] = k.max() / k[0] if np.isfinite(k).all() else np.inf
-    # curvature relative to the initial perturbation's: bounded vs blown up
-    assert peak[0.9] < 3.0 and peak[1.1] == np.inf, peak
+        status[f] = sol.stats["status"]
+    # curvature relative to the initial perturbation's: bounded vs blown up — the unstable
+    # run grows until its Newton solve fails (the run then stops, keeping the frames before:
+    # measured 300× the initial curvature) or its state overflows
+    assert peak[0.9] < 3.0 and status[0.9] == "ok", (peak, status)
+    assert peak[1.1] > 100.0, peak
+    assert status[1.1].startswith(("Newton did not converge", "diverged")), status
