@@ -98,3 +98,20 @@ def test_time_runs_decay_below_and_grow_above_the_critical_speed():
         assert np.sign(rate) == np.sign(lam.real), (factor, rate, lam)
         # measured 1.2 % (decay) and 0.2 % (growth) from the eigenvalue
         assert abs(rate - lam.real) < 0.05 * abs(lam.real), (factor, rate, lam)
+
+
+def test_shift_invert_finds_the_dense_spectrums_nearest_eigenvalues():
+    # the critical search follows its mode by shift-invert on the sparse constrained pencil
+    # (linearise.eigenvalues_near); against the dense block spectrum of the same
+    # linearisation: the bending flutter mode near 6.7 rad/s (unconstrained block) and an
+    # axial mode near 3000 rad/s (the block with the fluid's constraint rows)
+    from flexitube.dynamics.linearise import eigenvalues_near, spectrum
+
+    s = tube_system(hose(0.35), 1.0, 20, inflow=Inflow.constant_speed(3.8))
+    lin = linearise(s, equilibrium(s))
+    lam, _, _ = spectrum(lin)
+    for sigma in (0.01 + 6.7j, complex(lam[np.argmin(np.abs(lam - 3000j))]) + 5.0):
+        near = eigenvalues_near(lin, sigma, k=4)
+        dense = lam[np.argsort(np.abs(lam - sigma))][:4]
+        # ARPACK to 1e-13 of |θ| = 1/|λ − σ|: measured ≤ 5e-10 absolute
+        assert np.abs(near - dense).max() < 1e-8 * max(1.0, abs(sigma)), (near, dense)
