@@ -66,3 +66,22 @@ def test_a_run_beyond_the_shear_threshold_stops_with_the_reason():
             assert status.startswith("ill-posed") and "shear waves" in status
             assert f"limit {u_c:.4g} m/s" in status and "\n" not in status
             assert len(sol["time"]) == 1 and np.isfinite(sol["position"]).all()
+
+
+def test_a_state_without_flow_area_stops_the_run_with_the_reason():
+    # a stretch law A = A0[1 + a_Γ(|Γ| − 1)] with a_Γ = −20 has no flow area beyond 5 %
+    # stretch; a hose stretched by 6 % has A = A0(1 − 20·0.06) = −0.2 A0 < 0 in every
+    # element: not a state of the model, so the run stops at its first frame and says why
+    # (it used to integrate it and report "completed")
+    from flexitube.dynamics.state import reference_config
+
+    tube = Tube.hollow_circular(inner_radius=0.008, outer_radius=0.011, youngs_modulus=5e6,
+                                wall_density=1200.0, fluid_density=1000.0, a_stretch=-20.0)
+    s = tube_system(tube, 1.0, 6, inflow=Inflow.constant_speed(1.0))
+    st = initial_state(s, position=np.asarray(reference_config(s).r) * 1.06)
+    sol = simulate(s, ImplicitMidpoint(1e-3), st, t1=5e-3, throw=False)
+    status = sol.stats["status"]
+    assert status.startswith("outside the model's domain at t = 0 s: the flow area"), status
+    assert "\n" not in status and len(sol["time"]) == 1
+    A0 = np.pi * 0.008**2
+    np.testing.assert_allclose(sol["area"][0], -0.2 * A0, rtol=1e-9)

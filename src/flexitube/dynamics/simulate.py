@@ -304,6 +304,9 @@ class Simulation:
                 flow = _flow_event(system, frames)
                 if flow is not None and (event is None or flow[0] < event[0]):
                     event = flow
+            domain = _domain_event(system, frames)
+            if domain is not None and (event is None or domain[0] < event[0]):
+                event = domain
             failed = _newton_event(self.integrator, frames, save_every)
             if failed is not None and (event is None or failed[0] < event[0]):
                 event = failed
@@ -345,7 +348,8 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
     initial state). The generator's return value (``StopIteration.value``) is the final
     :class:`State` at t1 and the run statistics. A Newton solve that does not converge
     stops the run with a "Newton did not converge …" status, keeping the frames computed
-    before it. ``check_wellposed`` (default on) stops it with an "ill-posed …" status where
+    before it; a saved state with no flow area or a collapsed element, with an "outside
+    the model's domain …" status. ``check_wellposed`` (default on) stops it with an "ill-posed …" status where
     the flow is faster than the shear or axial waves allow
     (:func:`flexitube.dynamics.wellposed.flow_margins`) and, when the flow area depends on
     the curvature, where K_eff < 0 or with a "time step too large …" status (module
@@ -391,6 +395,32 @@ def _first_event(system: TubeSystem, frames: dict, dt: float):
     if kb is not None:
         return kb, _illposed_status(system, frames, kb)
     return None
+
+
+def _domain_event(system: TubeSystem, frames: dict):
+    """(frame index, status message) of the first saved frame whose state is outside the
+    model's domain: an element with no flow area (A ≤ 0: the cross-section law pushed past
+    a full collapse) or a collapsed element (|Γ| ≤ 0); ``None`` if none (only frames with a
+    finite state)."""
+    finite = np.isfinite(frames["position"]).all(axis=tuple(range(1, frames["position"].ndim)))
+    n_ok = int(np.argmin(finite)) if not finite.all() else len(finite)
+    stretch = np.linalg.norm(frames["strain_Gamma"][:n_ok], axis=-1)
+    checks = [("the centre line of element {e} collapsed to a point (|Gamma| = {v:.3g})",
+               stretch)]
+    if "area" in frames:
+        checks.insert(0, ("the flow area of element {e} (s = {s:.3g} m) reached {v:.3g} m^2 "
+                          "<= 0: the cross-section law left its domain (check "
+                          "cross_section.a_stretch / a_curvature)", frames["area"][:n_ok]))
+    found = []
+    for text, values in checks:
+        bad = np.argwhere(values <= 0)
+        if bad.size:
+            found.append((int(bad[0][0]), int(bad[0][1]), text, values))
+    if not found:
+        return None
+    k, e, text, values = min(found, key=lambda f: f[0])
+    where = text.format(e=e, s=float(system.s_element()[e]), v=float(values[k, e]))
+    return k, f"outside the model's domain at t = {float(frames['time'][k]):.6g} s: {where}"
 
 
 def _newton_event(integrator, frames: dict, save_every: int):
