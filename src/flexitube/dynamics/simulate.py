@@ -349,8 +349,8 @@ def iter_simulate(system: TubeSystem, integrator, state0: State, *, t1: float,
     :class:`State` at t1 and the run statistics. A Newton solve that does not converge
     stops the run with a "Newton did not converge …" status, keeping the frames computed
     before it; a saved state with no flow area or a collapsed element, with an "outside
-    the model's domain …" status. ``check_wellposed`` (default on) stops it with an "ill-posed …" status where
-    the flow is faster than the shear or axial waves allow
+    the model's domain …" status. ``check_wellposed`` (default on) stops it with an
+    "ill-posed …" status where the flow is faster than the shear or axial waves allow
     (:func:`flexitube.dynamics.wellposed.flow_margins`) and, when the flow area depends on
     the curvature, where K_eff < 0 or with a "time step too large …" status (module
     docstring). The loop of a tube structure is
