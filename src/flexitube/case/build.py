@@ -760,15 +760,15 @@ def critical_value(case: Case, key: str | None = None, *, low: float | None = No
     if found.unresolved is not None:
         x_u, g_u, w_u = found.unresolved
         if w_u > bloch.SECOND_SPECTRUM_FRACTION * bloch.shear_cutoff(s_c.tube):
-            what = ("in the second (shear) spectrum, which no grid judges: its damping "
-                    "rate at the open end is tiny and of either sign on every grid")
+            nature = ("in the second (shear) spectrum, which no grid judges: its damping "
+                      "rate at the open end is tiny and of either sign on every grid")
         else:
-            what = (f"with fewer than {ELEMENTS_PER_WAVELENGTH} elements per wavelength: "
-                    "refine discretisation.elements to resolve it")
+            nature = (f"with fewer than {ELEMENTS_PER_WAVELENGTH} elements per wavelength: "
+                      "refine discretisation.elements to resolve it")
         warnings.append(
             f"a mode above the band in which this grid judges stability "
             f"({w_u / (2 * np.pi):.4g} Hz, band {w_top / (2 * np.pi):.4g} Hz) grows at "
-            f"{g_u:.3g} 1/s from {key} = {x_u:.4g}{u}; it is {what} "
+            f"{g_u:.3g} 1/s from {key} = {x_u:.4g}{u}; it is {nature} "
             "(docs/theory/discretisation.md §9)")
     return CriticalResult(key, float(xc), unit, kind, float(freq), [lo, float(b)], groups,
                           f"critical {key} = {xc:.6g}{u}: {what}{extra}{tail}", warnings)
