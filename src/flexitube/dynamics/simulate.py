@@ -299,17 +299,13 @@ class Simulation:
             stats["max_newton_iterations"] = max(stats["max_newton_iterations"],
                                                  int(frames["newton_iterations"].max()))
             stats["newton_failures"] += int(frames["newton_failures"].sum())
-            event = _first_event(system, frames, dt) if watch else None
-            if self.check_flow:
-                flow = _flow_event(system, frames)
-                if flow is not None and (event is None or flow[0] < event[0]):
-                    event = flow
-            domain = _domain_event(system, frames)
-            if domain is not None and (event is None or domain[0] < event[0]):
-                event = domain
-            failed = _newton_event(self.integrator, frames, save_every)
-            if failed is not None and (event is None or failed[0] < event[0]):
-                event = failed
+            # the earliest reason to stop (on the same frame, the first one listed)
+            events = [_first_event(system, frames, dt) if watch else None,
+                      _flow_event(system, frames) if self.check_flow else None,
+                      _domain_event(system, frames),
+                      _newton_event(self.integrator, frames, save_every)]
+            event = min((e for e in events if e is not None), key=lambda e: e[0],
+                        default=None)
             if event is not None:
                 # stop at the first ill-posed / step-unstable instant: later frames are not
                 # physics
@@ -375,13 +371,30 @@ def run_steps(system: TubeSystem, integrator, state0: State, n_steps: int) -> St
     return st.without_cache() if hasattr(st, "without_cache") else st
 
 
+def _finite_frames(frames: dict) -> int:
+    """How many leading frames have a finite state (the checks look at those only)."""
+    finite = np.isfinite(frames["position"]).all(axis=tuple(range(1, frames["position"].ndim)))
+    return int(np.argmin(finite)) if not finite.all() else len(finite)
+
+
+def _first_violation(checks):
+    """(frame, element, label, values) of the earliest violation among ``checks``, a list
+    of (label, (frames × elements) bool array of violations, values); ``None`` if there is
+    none (on the same frame, the first check listed)."""
+    found = []
+    for label, bad, values in checks:
+        where = np.argwhere(bad)
+        if where.size:
+            found.append((int(where[0][0]), int(where[0][1]), label, values))
+    return min(found, key=lambda f: f[0], default=None)
+
+
 def _first_event(system: TubeSystem, frames: dict, dt: float):
     """(frame index, status message) of the first frame with K_eff < 0 during its steps or
     with Δt ω_p ≥ 2 at its state; ``None`` if neither (only frames with a finite state)."""
     from flexitube.dynamics.wellposed import time_step_message
 
-    finite = np.isfinite(frames["position"]).all(axis=tuple(range(1, frames["position"].ndim)))
-    n_ok = int(np.argmin(finite)) if not finite.all() else len(finite)
+    n_ok = _finite_frames(frames)
     bad = np.flatnonzero(frames["illposed_element"][:n_ok] >= 0)
     fast = np.flatnonzero(frames["pressure_couple_omega"][:n_ok] * dt >= 2.0)
     kb = int(bad[0]) if bad.size else None
@@ -402,23 +415,19 @@ def _domain_event(system: TubeSystem, frames: dict):
     model's domain: an element with no flow area (A ≤ 0: the cross-section law pushed past
     a full collapse) or a collapsed element (|Γ| ≤ 0); ``None`` if none (only frames with a
     finite state)."""
-    finite = np.isfinite(frames["position"]).all(axis=tuple(range(1, frames["position"].ndim)))
-    n_ok = int(np.argmin(finite)) if not finite.all() else len(finite)
+    n_ok = _finite_frames(frames)
     stretch = np.linalg.norm(frames["strain_Gamma"][:n_ok], axis=-1)
     checks = [("the centre line of element {e} collapsed to a point (|Gamma| = {v:.3g})",
-               stretch)]
+               stretch <= 0, stretch)]
     if "area" in frames:
+        area = frames["area"][:n_ok]
         checks.insert(0, ("the flow area of element {e} (s = {s:.3g} m) reached {v:.3g} m^2 "
                           "<= 0: the cross-section law left its domain (check "
-                          "cross_section.a_stretch / a_curvature)", frames["area"][:n_ok]))
-    found = []
-    for text, values in checks:
-        bad = np.argwhere(values <= 0)
-        if bad.size:
-            found.append((int(bad[0][0]), int(bad[0][1]), text, values))
-    if not found:
+                          "cross_section.a_stretch / a_curvature)", area <= 0, area))
+    first = _first_violation(checks)
+    if first is None:
         return None
-    k, e, text, values = min(found, key=lambda f: f[0])
+    k, e, text, values = first
     where = text.format(e=e, s=float(system.s_element()[e]), v=float(values[k, e]))
     return k, f"outside the model's domain at t = {float(frames['time'][k]):.6g} s: {where}"
 
@@ -446,20 +455,15 @@ def _flow_event(system: TubeSystem, frames: dict):
     frames with a finite state)."""
     from flexitube.dynamics.wellposed import flow_ill_posed_message, flow_margins
 
-    finite = np.isfinite(frames["position"]).all(axis=tuple(range(1, frames["position"].ndim)))
-    n_ok = int(np.argmin(finite)) if not finite.all() else len(finite)
+    n_ok = _finite_frames(frames)
     if n_ok == 0:
         return None
     U, p, A = (frames[k][:n_ok] for k in ("flow_speed", "pressure", "area"))
     shear, axial = flow_margins(system.tube, U, p, A)
-    found = []  # (frame, element, which, margins) of each condition's first violation
-    for which, m in (("shear", shear), ("axial", axial)):
-        bad = np.argwhere(m < 0)
-        if bad.size:
-            found.append((int(bad[0][0]), int(bad[0][1]), which, m))
-    if not found:
+    first = _first_violation([("shear", shear < 0, shear), ("axial", axial < 0, axial)])
+    if first is None:
         return None
-    k, e, which, m = min(found, key=lambda f: f[0])
+    k, e, which, m = first
     return k, flow_ill_posed_message(system.tube, which=which, margin=float(m[k, e]),
                                      s=float(system.s_element()[e]),
                                      t=float(frames["time"][k]), speed=float(U[k, e]),
