@@ -523,15 +523,15 @@ class Case(CaseModel):
         return {"bc": bc, "u_cr": u_cr, "U_cr": None if u_cr is None else u_cr / scale,
                 "kind": res.kind, "u": g["u"], "u_max": u_max}
 
-    def stays_straight_above_critical(self) -> str | None:
+    def stays_straight_above_critical(self, ref: dict | None = None) -> str | None:
         """A warning (one line) when the flow is above the classical critical speed
-        (:meth:`classical_critical`) but the tube starts straight and unperturbed: a straight
-        tube is an equilibrium at every flow speed, so it stays straight; ``None``
-        otherwise."""
+        (:meth:`classical_critical`, or ``ref`` if already computed) but the tube starts
+        straight and unperturbed: a straight tube is an equilibrium at every flow speed, so
+        it stays straight; ``None`` otherwise."""
         ini = self.initial
         if ini.shape != "straight" or ini.perturbation > 0 or ini.perturbation_velocity > 0:
             return None
-        ref = self.classical_critical()
+        ref = self.classical_critical() if ref is None else ref
         if ref is None or ref["u_cr"] is None or ref["u"] <= ref["u_cr"]:
             return None
         return (f"the flow (u = {ref['u']:.4g}) is above the classical critical speed "

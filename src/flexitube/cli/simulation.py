@@ -205,7 +205,7 @@ def check(
             typer.echo(f"  classical model ({ref['bc']}, this β and γ): {ref['kind']} at "
                        f"u_cr = {ref['u_cr']:.4g} (U = {ref['U_cr']:.4g} m/s); this case's "
                        f"u = {g['u']:.4g} is {side} it")
-    warning = c.stays_straight_above_critical()
+    warning = c.stays_straight_above_critical(ref) if ref is not None else None
     if warning is not None:
         typer.echo(f"warning: {warning}", err=True)
 
