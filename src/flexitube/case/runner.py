@@ -120,17 +120,20 @@ def default_engine(case: Case) -> Engine:
     return engine(case)
 
 
-#: What a run writes into its results directory (a re-run replaces all of it).
-RUN_OUTPUTS = ("results.nc", "case.toml", "resolved.toml", "tube.pvd", "vtk")
+#: What a run writes into its results directory beside its results file (a re-run replaces
+#: all of it).
+RUN_OUTPUTS = ("case.toml", "resolved.toml", "tube.pvd", "vtk")
 
 
 def prepare_directory(directory: Path, name: str) -> Path:
     """The results ``directory``, created if needed and checked writable before any work
-    starts. If it holds an earlier run (a ``results.nc``), that run's outputs
-    (:data:`RUN_OUTPUTS`) are removed, so that no file of it (a VTK series) is left beside
+    starts. If it holds an earlier run (a ``results.nc``), that run's results and other
+    outputs (:data:`RUN_OUTPUTS`) are removed, so that no file of it (a VTK series) is left beside
     the new ones; other files are never touched. ``name`` (the option or key that chose
     it) names the one-line error otherwise."""
     import shutil
+
+    from flexitube.io.netcdf import RESULTS_FILE
 
     directory = Path(directory)
     if directory.exists() and not directory.is_dir():
@@ -144,8 +147,8 @@ def prepare_directory(directory: Path, name: str) -> Path:
     except OSError as exc:
         raise ParameterError(name, f"cannot be written ({exc.strerror or exc})",
                              str(directory)) from None
-    if (directory / RUN_OUTPUTS[0]).is_file():  # an earlier run's directory, not any folder
-        for entry in RUN_OUTPUTS:
+    if (directory / RESULTS_FILE).is_file():  # an earlier run's directory, not any folder
+        for entry in (RESULTS_FILE, *RUN_OUTPUTS):
             old = directory / entry
             if old.is_dir() and not old.is_symlink():
                 shutil.rmtree(old)

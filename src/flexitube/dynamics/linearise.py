@@ -352,14 +352,14 @@ def eigenvalues_near(lin: LinearSystem, sigma: complex, k: int = 6) -> np.ndarra
 
     n, m = lin.M_full.shape[0], lin.G.shape[0]
     eye = sp.identity(n, format="csr")
-    G = lin.G if m else None
-    A = sp.bmat([[None, eye, None], [-lin.K_full, -lin.C_full, None if G is None else G.T],
-                 [G, None, None] if m else [None, None, None]], format="csc")
-    if not m:
-        A = A[: 2 * n, : 2 * n]
+    rows = [[None, eye], [-lin.K_full, -lin.C_full]]
+    diag = [eye, lin.M_full]
+    if m:
+        rows = [rows[0] + [None], rows[1] + [lin.G.T], [lin.G, None, None]]
+        diag.append(sp.csr_matrix((m, m)))
+    A = sp.bmat(rows, format="csc")
+    Bd = sp.block_diag(diag, format="csr")
     nb = A.shape[0]
-    Bd = sp.block_diag([eye, lin.M_full] + ([sp.csr_matrix((m, m))] if m else []),
-                       format="csr")
     lu = splu((A - complex(sigma) * Bd).astype(complex).tocsc())
     op = LinearOperator((nb, nb), matvec=lambda w: lu.solve(np.asarray(Bd @ w, dtype=complex)),
                         dtype=complex)
@@ -667,7 +667,8 @@ def _follow_crossing(states, lo, width, omega, judged, n_scan, xtol_t, max_frequ
     if not fa <= 0.0 < fb:
         return None
     tc = brentq(f, a, b, xtol=xtol_t, rtol=4 * np.finfo(float).eps)
-    lam_c = complex(f(tc) + 1j * followed[tc].imag)
+    f(tc)
+    lam_c = followed[tc]
     w = abs(lam_c.imag)
     # a true crossing, not a jump between two modes: Re λ at the root is what its slope
     # over the scan step times the tolerance allows
