@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import html
 import json
 import re
 import shutil
@@ -18,6 +19,7 @@ from flexitube.case import Case
 from flexitube.case.runner import run_case
 from flexitube.errors import ParameterError
 from flexitube.io.netcdf import load
+from flexitube.viz._viewer_template import TEMPLATE as _TEMPLATE
 from flexitube.viz.animate import animate, frame_indices, playback_indices
 from flexitube.viz.plots import (
     KINDS,
@@ -110,6 +112,22 @@ def test_viewer_is_self_contained_and_holds_the_frames(results, tmp_path):
     np.testing.assert_allclose(pos, ds["position"].values[idx], atol=1e-6)
     assert data["times"] == pytest.approx(ds["time"].values[idx])
     assert viewer_data(ds, 5)["n_frames"] == 5
+
+
+def test_viewer_page_cannot_be_broken_by_its_title(results, tmp_path):
+    # a title that would end or comment out the script, or be substituted a second time
+    title = 'evil <!--<script> __DATA__ __TITLE__ </script> & "end"'
+    ds = load(results)
+    ds.attrs["title"] = title
+    page = write_viewer(ds, tmp_path / "view.html", max_frames=5).read_text()
+    template = _TEMPLATE
+    # the page's markup is the template's: no tag, comment or payload added by the title
+    for token in ("<script", "</script", "<!--", "const D = ", "<title>"):
+        assert page.count(token) == template.count(token), token
+    assert re.search(r"<title>(.*?)</title>", page).group(1) == (
+        html.escape(title) + " — flexitube viewer")
+    data = json.loads(re.search(r"const D = (\{.*?\});\n", page).group(1))
+    assert data["title"] == title and data["n_frames"] == 5
 
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

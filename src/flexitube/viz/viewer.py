@@ -12,6 +12,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -63,6 +64,25 @@ def viewer_data(ds, max_frames: int = 300) -> dict:
     }
 
 
+def _script_json(data: dict) -> str:
+    """``data`` as JSON that is safe inside an HTML ``<script>``: ``<``, ``>`` and ``&`` as
+    JSON escapes, so no text of the payload (a title with ``</script>`` or ``<!--``) can end
+    or comment out the script; the line separators U+2028/U+2029 escaped for old parsers."""
+    text = json.dumps(data)
+    for ch, esc in (("<", "\\u003c"), (">", "\\u003e"), ("&", "\\u0026"),
+                    ("\u2028", "\\u2028"), ("\u2029", "\\u2029")):
+        text = text.replace(ch, esc)
+    return text
+
+
+def render_page(data: dict) -> str:
+    """The viewer page for :func:`viewer_data`'s ``data``: the template's placeholders
+    substituted in one pass, so text substituted for one (a title containing ``__DATA__``)
+    is never substituted again."""
+    values = {"__TITLE__": html.escape(data["title"]), "__DATA__": _script_json(data)}
+    return re.sub("__TITLE__|__DATA__", lambda m: values[m.group(0)], _TEMPLATE)
+
+
 def write_viewer(ds, out, *, max_frames: int = 300) -> Path:
     """Write the viewer HTML for the results Dataset ``ds`` to ``out``; returns the path."""
     from flexitube.errors import ParameterError
@@ -72,7 +92,5 @@ def write_viewer(ds, out, *, max_frames: int = 300) -> Path:
     data = viewer_data(ds, max_frames)
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    text = (_TEMPLATE.replace("__TITLE__", html.escape(data["title"]))
-            .replace("__DATA__", json.dumps(data).replace("</", "<\\/")))
-    out.write_text(text, encoding="utf-8")
+    out.write_text(render_page(data), encoding="utf-8")
     return out
