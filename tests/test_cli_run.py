@@ -210,3 +210,74 @@ def test_demo_writes_results_figure_animation_and_viewer(tmp_path, fake_engine, 
     for name in ("results.nc", "snapshots.png", "tip.png", "animation.gif", "view.html"):
         assert (out / name).stat().st_size > 0, name
     assert load(out).attrs["title"] == "Garden hose fluttering (demo)"
+
+
+def _one_line_error(capsys, needle):
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"flexitube: error: {needle}") and "\n" not in err, err
+
+
+# a folder no user, not even root, can create: the check must say so, not XLA or matplotlib
+UNWRITABLE = "/proc/flexitube-no-such-dir"
+
+
+def test_results_commands_check_their_output_before_reading(case_file, tmp_path,
+                                                            fake_engine, capsys):
+    out = tmp_path / "r"
+    assert run(["run", str(case_file), "-o", str(out), "-q"]) == 0
+    capsys.readouterr()
+    a_dir = tmp_path / "a_dir"
+    a_dir.mkdir()
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    for command, suffix in (("plot", ".png"), ("animate", ".gif"), ("view", ".html")):
+        for target, needle in ((a_dir, "--out: "), (f"{UNWRITABLE}/x{suffix}",
+                                                    "--out: cannot be written")):
+            assert run([command, str(out), "-o", str(target)]) == 2, (command, target)
+            _one_line_error(capsys, needle)
+    assert run(["vtk", str(out), "-o", str(a_file)]) == 2
+    _one_line_error(capsys, "--out: is an existing file")
+    assert run(["vtk", str(out), "-o", f"{UNWRITABLE}/vtk"]) == 2
+    _one_line_error(capsys, "--out: cannot be written")
+    # a missing parent folder is created
+    target = tmp_path / "new" / "deeper" / "tip.png"
+    assert run(["plot", str(out), "-o", str(target)]) == 0 and target.stat().st_size > 0
+
+
+def test_results_commands_refuse_foreign_and_empty_files(tmp_path, capsys):
+    import xarray as xr
+
+    foreign = tmp_path / "foreign.nc"
+    xr.Dataset({"temperature": ("x", np.arange(3.0))}).to_netcdf(foreign)
+    empty = tmp_path / "empty"  # a run that has not saved its first frame yet
+    empty.mkdir()
+    from flexitube.io.netcdf import ResultsWriter
+
+    ResultsWriter(empty / "results.nc", static=fake.static(4))
+    garbage = tmp_path / "garbage.nc"
+    garbage.write_bytes(b"\x89HDF\r\n" + b"\x00" * 100)
+    for command in ("plot", "animate", "view", "vtk"):
+        for path, needle in ((foreign, "RESULTS: is a netCDF file but not flexitube results"),
+                             (empty, "RESULTS: holds no saved states yet (status 'running')"),
+                             (garbage, "RESULTS: not a readable netCDF file")):
+            assert run([command, str(path), "-o", str(tmp_path / f"o-{command}")
+                        + {"plot": ".png", "animate": ".gif", "view": ".html"}.get(command, "")
+                        ]) == 2, (command, path)
+            _one_line_error(capsys, needle)
+
+
+def test_figure_and_profile_options_are_checked_before_computing(tmp_path, capsys):
+    a_dir = tmp_path / "a_dir"
+    a_dir.mkdir()
+    for argv, needle in (
+            (["stability", "curve", "--plot", str(a_dir / "x.pdf")], "--plot: must be a file "
+                                                                      "name ending in .png"),
+            (["stability", "curve", "--plot", f"{UNWRITABLE}/c.png"], "--plot: cannot be written"),
+            (["stability", "dispersion", "--beta", "0.3", "--u", "5", "--plot", str(a_dir)],
+             "--plot: must be a file name ending in .png or .pdf or .svg"),
+            (["stability", "dispersion", "--beta", "0.3", "--u", "5", "--plot",
+              f"{UNWRITABLE}/d.png"], "--plot: cannot be written"),
+            (["waves", "a", "--plot", f"{UNWRITABLE}/w.png"], "--plot: cannot be written"),
+            (["waves", "a", "--out", str(a_dir)], "--out: is an existing directory")):
+        assert run(argv) == 2, argv
+        _one_line_error(capsys, needle)

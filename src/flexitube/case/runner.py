@@ -134,19 +134,9 @@ def prepare_directory(directory: Path, name: str) -> Path:
     import shutil
 
     from flexitube.io.netcdf import RESULTS_FILE
+    from flexitube.io.paths import writable_directory
 
-    directory = Path(directory)
-    if directory.exists() and not directory.is_dir():
-        raise ParameterError(name, "is an existing file; give a directory for the results",
-                             str(directory))
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-        probe = directory / ".flexitube-write-test"
-        probe.write_bytes(b"")
-        probe.unlink()
-    except OSError as exc:
-        raise ParameterError(name, f"cannot be written ({exc.strerror or exc})",
-                             str(directory)) from None
+    directory = writable_directory(directory, name)
     if (directory / RESULTS_FILE).is_file():  # an earlier run's directory, not any folder
         for entry in (RESULTS_FILE, *RUN_OUTPUTS):
             old = directory / entry

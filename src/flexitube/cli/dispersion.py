@@ -15,6 +15,7 @@ import numpy as np
 import typer
 
 from flexitube.errors import ParameterError, check_range
+from flexitube.io.paths import writable_file
 
 _BLOCKS = ("transverse", "longitudinal", "torsion")
 
@@ -68,6 +69,8 @@ def dispersion(
         raise ParameterError("--model", "must be one of geometric, classical", model)
     if block not in _BLOCKS:
         raise ParameterError("--block", "must be one of " + ", ".join(_BLOCKS), block)
+    if plot:
+        writable_file(plot, "--plot", (".png", ".pdf", ".svg"))
     k = np.geomspace(kmin, kmax, npts)
     out: dict = {"model": model, "beta": b, "u": uu, "block": block,
                  "convention": "exp(i(k xi - omega tau)); growth rate = Im omega"}

@@ -12,6 +12,7 @@ from typing import Annotated
 import typer
 
 from flexitube.errors import ParameterError
+from flexitube.io.paths import writable_directory, writable_file
 
 RESULTS_HELP = "Results directory (or its results.nc file)."
 
@@ -46,9 +47,8 @@ def plot(
 
     if what not in KINDS:
         raise ParameterError("--what", f"must be one of {', '.join(KINDS)}", what)
-    target = _out_path(results, out, f"{what}.png")
-    if target.suffix.lower() not in (".png", ".pdf", ".svg"):
-        raise ParameterError("--out", "must end in .png, .pdf or .svg", str(target))
+    target = writable_file(_out_path(results, out, f"{what}.png"), "--out",
+                           (".png", ".pdf", ".svg"))
     ds = load(results)
     _echo_written(save_figure(ds, target, what, dpi=dpi))
 
@@ -74,9 +74,7 @@ def animate(
     from flexitube.io.netcdf import load
     from flexitube.viz.animate import animate as make
 
-    target = _out_path(results, out, "animation.gif")
-    if target.suffix.lower() not in (".gif", ".mp4"):
-        raise ParameterError("--out", "must end in .gif or .mp4", str(target))
+    target = writable_file(_out_path(results, out, "animation.gif"), "--out", (".gif", ".mp4"))
     ds = load(results)
     _echo_written(make(ds, target, fps=fps, max_frames=frames, start=start, end=end))
 
@@ -92,9 +90,7 @@ def view(
     from flexitube.io.netcdf import load
     from flexitube.viz.viewer import write_viewer
 
-    target = _out_path(results, out, "view.html")
-    if target.suffix.lower() not in (".html", ".htm"):
-        raise ParameterError("--out", "must end in .html", str(target))
+    target = writable_file(_out_path(results, out, "view.html"), "--out", (".html", ".htm"))
     ds = load(results)
     path = write_viewer(ds, target, max_frames=frames)
     _echo_written(path)
@@ -116,6 +112,7 @@ def vtk(
     from flexitube.io.netcdf import load
     from flexitube.io.vtk import write_vtk
 
-    directory = _out_path(results, out, "vtk")
+    directory = writable_directory(_out_path(results, out, "vtk"), "--out")
+    writable_file(directory.parent / "tube.pvd", "--out")
     ds = load(results)
     _echo_written(write_vtk(ds, directory, pvd=directory.parent / "tube.pvd"))

@@ -26,6 +26,7 @@ import math
 import typer
 
 from flexitube.errors import ParameterError
+from flexitube.io.paths import writable_file
 
 app = typer.Typer(help="Linear stability: critical flow speeds, neutral curves, dispersion.",
                   no_args_is_help=True)
@@ -222,8 +223,8 @@ def curve(
     npts = _int("--points", points, 2, 10000)
     umax = _num("--u-max", u_max, 0, None, lo_open=True)
     n = None if resolution is None else _int("--resolution", resolution, 12, 200)
-    if plot is not None and not plot.lower().endswith(".png"):
-        raise ParameterError("--plot", "must be a file name ending in .png", plot)
+    if plot is not None:
+        writable_file(plot, "--plot", (".png",))
 
     from flexitube.stability.neutral import neutral_curve
 

@@ -15,6 +15,7 @@ from typing import Annotated
 import typer
 
 from flexitube.errors import ParameterError, check_range
+from flexitube.io.paths import writable_file
 
 FAMILIES = {
     "a": "a",
@@ -110,8 +111,10 @@ def waves(
     check_range("--periods", periods, 0.0, 100.0, lo_open=True)
     if area_law not in ("strain", "exponential", "constant"):
         raise ParameterError("--area-law", "one of strain, exponential, constant", area_law)
-    if plot is not None and plot.suffix.lower() != ".png":
-        raise ParameterError("--plot", "must be a .png file name", str(plot))
+    if plot is not None:
+        writable_file(plot, "--plot", (".png",))
+    if out is not None:
+        writable_file(out, "--out")
     if fam == "a":
         if a_stretch or a_curvature or area_law == "exponential":
             raise ParameterError(

@@ -272,13 +272,15 @@ def results_path(path) -> Path:
     return p
 
 
-def load(path):
+def load(path, *, require_frames: bool = True):
     """Read a results file (or a results directory) into memory as an ``xarray.Dataset``.
 
     Variables carry ``units`` and ``description`` attributes (SI; see the results reference);
     coordinates are ``time`` (s), ``node``, ``element``, ``joint`` with ``s_node`` etc. (m).
     The file is closed afterwards, so a running simulation can keep appending to it. A file
     still being written (``ds.attrs["status"] == "running"``) holds the chunks saved so far.
+    A missing or unreadable file, a netCDF file that is not flexitube results, and (with
+    ``require_frames``) one with no saved state yet raise :class:`ParameterError` (RESULTS).
     """
     import xarray as xr
 
@@ -289,6 +291,15 @@ def load(path):
         raise ParameterError("RESULTS", "no such results file or directory", str(path))
     _netcdf4()  # sets the locking policy before the first open
     try:
-        return xr.load_dataset(p)
+        ds = xr.load_dataset(p)
     except (OSError, ValueError) as exc:
-        raise ParameterError("RESULTS", f"not a readable netCDF file ({exc})", str(p)) from None
+        reason = " ".join(str(exc).split())[:200]
+        raise ParameterError("RESULTS", f"not a readable netCDF file ({reason})",
+                             str(p)) from None
+    if "s_node" not in ds.variables or "status" not in ds.attrs:
+        raise ParameterError("RESULTS", "is a netCDF file but not flexitube results (no s_node "
+                             "coordinate or status attribute)", str(p))
+    if require_frames and ("position" not in ds.variables or ds.sizes.get("time", 0) == 0):
+        raise ParameterError("RESULTS", f"holds no saved states yet (status "
+                             f"{ds.attrs['status']!r})", str(p))
+    return ds
