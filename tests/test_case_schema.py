@@ -165,6 +165,15 @@ def error(data) -> str:
         ({"integrator": {"time_step": 0.01}, "output": {"every": 0.001}},
          "output.every: must be >= integrator.time_step (0.01 s), got 0.001"),
         ({"tube": 3}, "tube: must be a table ([tube]), got 3"),
+        # finite but beyond what the model represents (derived quantities overflow float64)
+        ({"tube": {"length": 1e308}}, "tube.length: must be <= 100000 m, got 1e+308"),
+        ({"tube": {"youngs_modulus": 1e308}},
+         "tube.youngs_modulus: must be <= 1e+13 Pa, got 1e+308"),
+        ({"fluid": {"density": 1e200}}, "fluid.density: must be <= 100000 kg/m^3, got 1e+200"),
+        ({"run": {"duration": 1e300}}, "run.duration: must be <= 1e+09 s, got 1e+300"),
+        ({"integrator": {"time_step": 1e-300}},
+         "integrator.time_step: must be >= run.duration / 1e+10 = 1e-10 s (at most 1e+10 "
+         "steps), got 1e-300"),
     ],
 )
 def test_one_line_error_names_the_key(data, expected):
@@ -183,6 +192,18 @@ def test_invalid_toml_is_one_line(tmp_path):
         Case.from_toml(p)
     with pytest.raises(ParameterError, match="CASE: file not found"):
         Case.from_toml(tmp_path / "missing.toml")
+
+
+def test_hostile_keys_and_nesting_stay_one_short_line(tmp_path):
+    # a newline in a key is shown escaped, a 10 MB key is cut, deep nesting is an error
+    assert error({"run": {"bad\nkey": 1}}).startswith("run.bad\\nkey: unknown key")
+    msg = error({"run": {"x" * 10_000_000: 1}})
+    assert msg.startswith("run.xxx") and len(msg) < 600
+    p = tmp_path / "deep.toml"
+    p.write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
+    with pytest.raises(ParameterError, match="deep.toml: invalid TOML: arrays or tables "
+                                             "nested too deeply"):
+        Case.from_toml(p)
 
 
 def test_every_key_documents_unit_and_description():
@@ -230,8 +251,39 @@ def test_properties_section_and_area_laws(tmp_path):
     assert isinstance(custom, CustomArea)
     assert float(custom(np.zeros(3), np.array([1.0, 0, 0]))) == pytest.approx(custom.A0)
     case_file.write_text('[cross_section]\nlaw = "custom"\nfunction = "nope.py:area"\n')
-    with pytest.raises(ParameterError, match=r"^cross_section.function: cannot load it"):
+    with pytest.raises(ParameterError, match=r"^cross_section.function: no such file"):
         Case.from_toml(case_file).tube_model()
+
+
+def test_custom_law_code_must_come_from_the_case_folder(tmp_path):
+    # a case file from elsewhere must not run code from anywhere: a file outside its folder
+    # or an installed module is refused before anything is executed, unless allowed
+    marker = tmp_path / "EXECUTED"
+    (tmp_path / "law.py").write_text(
+        f"open({str(marker)!r}, 'w').write('x')\n"
+        "import jax.numpy as jnp\n"
+        "def area(dOmega, Gamma, A0):\n"
+        "    return A0 + 0.0 * Gamma[..., 0]\n")
+    (tmp_path / "cases").mkdir()
+    outside = tmp_path / "cases" / "outside.toml"
+    outside.write_text('[cross_section]\nlaw = "custom"\nfunction = "../law.py:area"\n')
+    module = tmp_path / "cases" / "module.toml"
+    module.write_text('[cross_section]\nlaw = "custom"\nfunction = "os:system"\n')
+    for path, needle in ((outside, "is a file outside the case's folder"),
+                         (module, "imports an installed module")):
+        case = Case.from_toml(path)  # reading it runs nothing
+        for action in (case.custom_code, case.tube_model):
+            with pytest.raises(ParameterError, match=f"^cross_section.function: {needle}"):
+                action()
+    assert not marker.exists()
+    # allowed: the file is run; the module is loaded and found not to be an area law
+    allowed = Case.from_toml(outside, allow_code_outside=True)
+    assert "law.py" in allowed.custom_code() and not marker.exists()
+    assert isinstance(allowed.tube_model().area_law, CustomArea) and marker.exists()
+    assert allowed.with_value("fluid.speed", 3.0).custom_code() == allowed.custom_code()
+    with pytest.raises(ParameterError, match="^cross_section.function: cannot be evaluated as "
+                                             "an area law"):
+        Case.from_toml(module, allow_code_outside=True).tube_model()
 
 
 def test_resolved_toml_round_trip_and_dotted_keys():

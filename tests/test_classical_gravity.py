@@ -96,3 +96,24 @@ def test_standing_buckled_pipe_restabilised_by_flow():
     a, b = res.windows[0]
     assert abs(g.windows[0][0] - a) < 1e-5 and abs(g.windows[0][1] - b) < 1e-5
     assert math.isclose(a, 1.79717, abs_tol=1e-4)
+
+
+def test_much_heavier_standing_pipe_still_diverges_at_rest():
+    # any weight beyond the Bessel value buckles the column at u = 0; at γ = −2000 and −3000
+    # the buckled modes are short (κ ~ |γ|^(1/2) near the clamp) and need a Chebyshev degree
+    # above 48, which the automatic resolution now takes (it said "stable" at 48)
+    for gamma in (-2000.0, -3000.0):
+        res = stability(ClassicalPipe(beta=0.2, gamma=gamma), u_max=20.0)
+        assert res.u_cr == 0.0 and res.kind == "divergence", gamma
+
+
+def test_groups_beyond_the_collocation_are_refused():
+    import pytest
+
+    from flexitube.errors import ParameterError
+
+    for pipe, u_max, name in ((ClassicalPipe(beta=0.2, gamma=-1e308), 20.0, "gamma"),
+                              (ClassicalPipe(beta=0.2, tension=1e308), 20.0, "tension"),
+                              (ClassicalPipe(beta=0.2), 1e308, "u_max")):
+        with pytest.raises(ParameterError, match=f"^{name}.*too large for the collocation"):
+            stability(pipe, u_max=u_max)

@@ -281,3 +281,22 @@ def test_figure_and_profile_options_are_checked_before_computing(tmp_path, capsy
             (["waves", "a", "--out", str(a_dir)], "--out: is an existing directory")):
         assert run(argv) == 2, argv
         _one_line_error(capsys, needle)
+
+
+def test_check_names_the_code_a_case_runs_and_never_runs_it(tmp_path, capsys):
+    marker = tmp_path / "EXECUTED"
+    (tmp_path / "law.py").write_text(f"open({str(marker)!r}, 'w').write('x')\n"
+                                     "def area(dOmega, Gamma, A0):\n    return A0\n")
+    law = '[cross_section]\nlaw = "custom"\nfunction = "{}"\n'
+    inside = tmp_path / "inside.toml"
+    inside.write_text(law.format("law.py:area"))
+    (tmp_path / "sub").mkdir()
+    outside = tmp_path / "sub" / "outside.toml"
+    outside.write_text(law.format("../law.py:area"))
+    assert run(["check", str(inside)]) == 0
+    assert "runs Python code: the cross-section law is the function 'area' of" in (
+        capsys.readouterr().out)
+    assert run(["check", str(outside)]) == 2
+    _one_line_error(capsys, "cross_section.function: is a file outside the case's folder")
+    assert run(["check", str(outside), "--allow-code-outside"]) == 0
+    assert not marker.exists()

@@ -25,7 +25,7 @@ def _run(argv):
     buf = io.StringIO()
     try:
         with contextlib.redirect_stdout(buf):
-            cmd.main(args=["waves", *argv], prog_name="flexitube", standalone_mode=False)
+            rv = cmd.main(args=["waves", *argv], prog_name="flexitube", standalone_mode=False)
     except ParameterError as exc:
         return 2, str(exc)
     except typer.Exit as exc:
@@ -33,7 +33,7 @@ def _run(argv):
     except Exception as exc:  # click usage errors
         code = getattr(exc, "exit_code", 1)
         return code, str(exc)
-    return 0, buf.getvalue()
+    return (rv if isinstance(rv, int) else 0), buf.getvalue()  # click returns Exit's code
 
 
 def test_profile_to_netcdf_roundtrip(tmp_path):
@@ -90,9 +90,18 @@ def test_cli_json_plot_and_netcdf(tmp_path):
         (["d", "--speed", "60"], "--speed"),  # no ring beyond the axial speed
         (["a", "--plot", "w.pdf"], "--plot"),
         (["a", "--outer-radius", "0.001"], "--outer-radius"),
+        (["elastica", "--wavelength", "inf"], "--wavelength"),
+        (["a", "--speed", "inf"], "--speed"),
+        (["d", "--flow-speed", "nan"], "--flow-speed"),
     ],
 )
 def test_cli_bad_input_is_one_line_exit_2(argv, option):
     code, msg = _run(argv)
     assert code == 2
     assert msg.startswith(option) and "\n" not in msg
+
+
+def test_cli_never_prints_a_non_finite_wave():
+    # a finite but absurd speed overflows float64 in the wave's load: exit 1, not inf/NaN output
+    code, out = _run(["a", "--speed", "1e300"])
+    assert code == 1 and "inf" not in out and "nan" not in out

@@ -12,8 +12,18 @@ class ParameterError(ValueError):
         self.name = name
         self.allowed = allowed
         self.got = got
-        msg = f"{name}: {allowed}" + ("" if got is None else f", got {got!r}")
+        msg = f"{one_line(name)}: {one_line(allowed, 400)}" + (
+            "" if got is None else f", got {one_line(repr(got))}")
         super().__init__(msg)
+
+
+def one_line(text, limit: int = 80) -> str:
+    """``text`` fit for a one-line message: control characters (a newline in a key) shown as
+    escapes, and at most ``limit`` characters (a 10 MB key is not echoed whole)."""
+    text = str(text)
+    if not text.isprintable():
+        text = "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+    return text if len(text) <= limit else text[:limit - 1] + "…"
 
 
 def check_range(name: str, value: float, lo=None, hi=None, *, lo_open=False, hi_open=False):

@@ -236,12 +236,17 @@ class Case(CaseModel):
 
     _text: str | None = PrivateAttr(None)
     _path: Path | None = PrivateAttr(None)
+    _allow_code_outside: bool = PrivateAttr(False)
 
     # -- construction ---------------------------------------------------------------------------
 
     @classmethod
-    def from_dict(cls, data: dict, *, text: str | None = None, path=None) -> Case:
-        """Validate a dict of case tables (as parsed from TOML); raises ParameterError."""
+    def from_dict(cls, data: dict, *, text: str | None = None, path=None,
+                  allow_code_outside: bool = False) -> Case:
+        """Validate a dict of case tables (as parsed from TOML); raises ParameterError.
+
+        ``allow_code_outside``: a custom law (``cross_section.function``) may be code from
+        outside the case's folder (see :meth:`custom_code`)."""
         if not isinstance(data, dict):
             raise ParameterError("case", "must be a table of tables", type(data).__name__)
         try:
@@ -250,21 +255,28 @@ class Case(CaseModel):
             raise parameter_error(exc) from None
         case._text = text
         case._path = None if path is None else Path(path)
+        case._allow_code_outside = bool(allow_code_outside)
         return case
 
     @classmethod
-    def from_string(cls, text: str, *, path=None) -> Case:
+    def from_string(cls, text: str, *, path=None, allow_code_outside: bool = False) -> Case:
         """Parse and validate TOML text; ``path`` (optional) locates relative file names."""
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
             name = str(path) if path is not None else "case"
             raise ParameterError(name, f"invalid TOML: {exc}") from None
-        return cls.from_dict(data, text=text, path=path)
+        except RecursionError:  # Python's TOML parser recurses into nested arrays and tables
+            name = str(path) if path is not None else "case"
+            raise ParameterError(name, "invalid TOML: arrays or tables nested too deeply "
+                                 "to read") from None
+        return cls.from_dict(data, text=text, path=path, allow_code_outside=allow_code_outside)
 
     @classmethod
-    def from_toml(cls, path) -> Case:
-        """Read and validate a TOML case file (SI units; keys in docs/reference/case-file.md)."""
+    def from_toml(cls, path, *, allow_code_outside: bool = False) -> Case:
+        """Read and validate a TOML case file (SI units; keys in docs/reference/case-file.md).
+
+        ``allow_code_outside``: see :meth:`from_dict`."""
         p = Path(path)
         try:
             text = p.read_text(encoding="utf-8")
@@ -272,7 +284,7 @@ class Case(CaseModel):
             raise ParameterError("CASE", "file not found", str(path)) from None
         except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
             raise ParameterError("CASE", f"cannot read the case file ({exc})", str(path)) from None
-        return cls.from_string(text, path=p)
+        return cls.from_string(text, path=p, allow_code_outside=allow_code_outside)
 
     # -- what it came from ----------------------------------------------------------------------
 
@@ -354,7 +366,8 @@ class Case(CaseModel):
             d[m.group(1)] = seq
         else:
             d[last] = value
-        new = type(self).from_dict(data, path=self._path)
+        new = type(self).from_dict(data, path=self._path,
+                                   allow_code_outside=self._allow_code_outside)
         return new
 
     def numeric(self, key: str) -> float:
@@ -380,17 +393,50 @@ class Case(CaseModel):
             return ExponentialArea(A0, cs.a_stretch, cs.a_curvature)
         return CustomArea(A0, self._custom_function())
 
+    def custom_code(self) -> str | None:
+        """Where the Python code this case runs comes from, or None (no custom law).
+
+        A custom cross-section law is code: ``cross_section.function = "file.py:name"`` runs
+        that file (resolved relative to the case file) when a run, ``modes`` or ``critical``
+        builds the tube; ``flexitube check`` never runs it. So that a case file from
+        elsewhere cannot run arbitrary code, the file must lie in the case's folder or below
+        it, and the ``"module:name"`` form (an installed module) is refused, unless the case
+        was read with ``allow_code_outside`` (``--allow-code-outside``). Raises
+        :class:`ParameterError` (cross_section.function) when the code is not allowed or its
+        file does not exist; executes nothing."""
+        if self.cross_section.law != "custom":
+            return None
+        spec_text = self.cross_section.function
+        target, _, attr = spec_text.rpartition(":")
+        if not target.endswith(".py"):
+            if not self._allow_code_outside:
+                raise ParameterError(
+                    "cross_section.function", "imports an installed module, code from outside "
+                    "the case's folder: allowed only with --allow-code-outside "
+                    "(allow_code_outside=True)", spec_text)
+            return f"function {attr!r} of the installed module {target!r}"
+        file = (self.base_dir / target).resolve()
+        folder = self.base_dir.resolve()
+        if not self._allow_code_outside and not file.is_relative_to(folder):
+            raise ParameterError(
+                "cross_section.function", f"is a file outside the case's folder ({folder}): "
+                "allowed only with --allow-code-outside (allow_code_outside=True)", spec_text)
+        if not file.is_file():
+            raise ParameterError("cross_section.function", f"no such file {file}", spec_text)
+        return f"function {attr!r} of {file}"
+
     def _custom_function(self):
         import importlib
         import importlib.util
 
+        self.custom_code()  # allowed, and its file exists
         spec_text = self.cross_section.function
         target, _, attr = spec_text.rpartition(":")
         try:
             if target.endswith(".py"):
                 file = (self.base_dir / target).resolve()
                 spec = importlib.util.spec_from_file_location(f"flexitube_case_{file.stem}", file)
-                if spec is None or spec.loader is None or not file.exists():
+                if spec is None or spec.loader is None:
                     raise FileNotFoundError(str(file))
                 module = importlib.util.module_from_spec(spec)
                 spec.loader.exec_module(module)
@@ -437,7 +483,15 @@ class Case(CaseModel):
                     natural_curvature=list(t.natural_curvature),
                 )
             if self.fluid.density > 0:
-                check_area_law(tube.area_law)
+                try:
+                    check_area_law(tube.area_law)
+                except ValueError:
+                    raise
+                except Exception as exc:  # noqa: BLE001  (user code that is no area law)
+                    raise ParameterError(
+                        "cross_section.function", "cannot be evaluated as an area law "
+                        f"f(dOmega, Gamma, A0) ({type(exc).__name__}: {exc})",
+                        self.cross_section.function) from None
         except ParameterError:
             raise
         except ValueError as exc:  # the model's own checks: "name: allowed, got value"

@@ -97,6 +97,17 @@ Schedule = Annotated[float | tuple[tuple[float, float], ...], BeforeValidator(_s
 Finite = Annotated[float, BeforeValidator(_finite)]
 
 
+# What the model can represent: beyond these the derived quantities (EI = E I, the time scale
+# L² √(m/EI), step counts) overflow or lose all precision in float64, and no tube is near
+# them (the stiffest solids have E ≈ 1e12 Pa, the densest ρ ≈ 2.3e4 kg/m³).
+MAX_LENGTH = 1e5  # m
+MAX_RADIUS = 1e2  # m
+MAX_MODULUS = 1e13  # Pa
+MAX_DENSITY = 1e5  # kg/m³
+MAX_DURATION = 1e9  # s
+MAX_STEPS = 1e10  # run.duration / integrator.time_step
+
+
 class ConsistencyError(ValueError):
     """A physically inconsistent combination of values; ``key`` is the offending key."""
 
@@ -130,24 +141,26 @@ class TubeSection(Section):
     (properties) belong to one of the two.
     """
 
-    length: Finite = field(1.0, "m", "Reference (unstretched) length L of the tube.", gt=0)
+    length: Finite = field(1.0, "m", "Reference (unstretched) length L of the tube.", gt=0,
+                           le=MAX_LENGTH)
     section: Literal["hollow_circular", "properties"] = field(
         "hollow_circular", "", "How the section is described: from radii and moduli, or by its "
         "stiffnesses and inertias directly."
     )
     inner_radius: Finite = field(
         0.008, "m", "Inner radius r_in; the undeformed flow area is A0 = π r_in². "
-        "(hollow_circular)", ge=0
+        "(hollow_circular)", ge=0, le=MAX_RADIUS
     )
     outer_radius: Finite = field(
-        0.011, "m", "Outer radius r_out (> inner_radius). Also used to draw the tube.", gt=0
+        0.011, "m", "Outer radius r_out (> inner_radius). Also used to draw the tube.", gt=0,
+        le=MAX_RADIUS
     )
     youngs_modulus: Finite = field(
-        5.0e6, "Pa", "Young's modulus E of the wall. (hollow_circular)", gt=0
+        5.0e6, "Pa", "Young's modulus E of the wall. (hollow_circular)", gt=0, le=MAX_MODULUS
     )
     shear_modulus: Finite | None = field(
         None, "Pa", "Shear modulus G; default E / (2 (1 + ν)). Give either this or "
-        "poisson_ratio. (hollow_circular)", gt=0
+        "poisson_ratio. (hollow_circular)", gt=0, le=MAX_MODULUS
     )
     poisson_ratio: Finite | None = field(
         None, "1", "Poisson's ratio ν (default 0.5, rubber). (hollow_circular)", gt=-1, le=0.5
@@ -157,7 +170,8 @@ class TubeSection(Section):
         "(hollow_circular)", gt=0, le=2
     )
     wall_density: Finite = field(
-        1200.0, "kg/m^3", "Density of the wall material. (hollow_circular)", gt=0
+        1200.0, "kg/m^3", "Density of the wall material. (hollow_circular)", gt=0,
+        le=MAX_DENSITY
     )
     bending_stiffness: Vec3OrScalar | None = field(
         None, "N m^2", "(GJ, EI₂, EI₃): torsional and the two bending stiffnesses; one number "
@@ -262,7 +276,7 @@ class FluidSection(Section):
     """`[fluid]`: the fluid inside the tube and how it enters and leaves."""
 
     density: Finite = field(
-        1000.0, "kg/m^3", "Fluid density ρ; 0 for an empty tube.", ge=0
+        1000.0, "kg/m^3", "Fluid density ρ; 0 for an empty tube.", ge=0, le=MAX_DENSITY
     )
     speed: Schedule | None = field(
         None, "m/s", "Flow speed relative to the tube (reference arc length per time). Open "
@@ -319,8 +333,10 @@ class CrossSectionSection(Section):
         "(Brazier) gives a_κ < 0."
     )
     function: str | None = field(
-        None, "", 'custom law: "module:function" or "file.py:function" (path relative to the '
-        "case file) with signature function(dOmega, Gamma, A0) -> area, written with jax.numpy."
+        None, "", 'custom law: "file.py:function" (path relative to the case file, inside its '
+        'folder) or "module:function", with signature function(dOmega, Gamma, A0) -> area, '
+        "written with jax.numpy. It is code, run by run/modes/critical (never by check); a "
+        "file outside the case's folder or a module needs --allow-code-outside."
     )
 
     @model_validator(mode="after")
@@ -571,7 +587,7 @@ class IntegratorSection(Section):
 class RunSection(Section):
     """`[run]`: how long to simulate."""
 
-    duration: Finite = field(1.0, "s", "Simulated time t_end.", gt=0)
+    duration: Finite = field(1.0, "s", "Simulated time t_end.", gt=0, le=MAX_DURATION)
 
 
 OUTPUT_FIELDS_ALL = "all"
@@ -688,6 +704,11 @@ class CaseModel(Section):
         if dt is not None and dt > self.run.duration:
             raise ConsistencyError(
                 "integrator.time_step", f"must be <= run.duration ({self.run.duration:g} s)", dt
+            )
+        if dt is not None and self.run.duration / dt > MAX_STEPS:
+            raise ConsistencyError(
+                "integrator.time_step", f"must be >= run.duration / {MAX_STEPS:.0e} = "
+                f"{self.run.duration / MAX_STEPS:g} s (at most {MAX_STEPS:.0e} steps)", dt
             )
         every = self.output.every
         if every is not None:

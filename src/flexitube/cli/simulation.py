@@ -18,6 +18,8 @@ import typer
 from flexitube.errors import ParameterError
 
 CASE_HELP = "Case file (TOML, SI units; see docs/reference/case-file.md)."
+ALLOW_CODE_HELP = ("Let a custom cross-section law be code from outside the case's folder "
+                   "(a file elsewhere, or an installed module).")
 
 
 def enable_compilation_cache() -> str | None:
@@ -156,11 +158,14 @@ def run(
         bool,
         typer.Option("--quiet", "-q", help="No progress bar; print only the one-line summary."),
     ] = False,
+    allow_code_outside: Annotated[
+        bool, typer.Option("--allow-code-outside", help=ALLOW_CODE_HELP)] = False,
 ) -> None:
     """Simulate a case; results (netCDF, optional VTK) are written as the run goes."""
     from flexitube.case import Case
 
-    result = execute(Case.from_toml(case), out, quiet=quiet)
+    result = execute(Case.from_toml(case, allow_code_outside=allow_code_outside), out,
+                     quiet=quiet)
     if result.status != "completed":
         raise typer.Exit(1)
 
@@ -170,11 +175,17 @@ def check(
     resolved: Annotated[
         bool, typer.Option("--resolved", help="Print the case with every default filled in.")
     ] = False,
+    allow_code_outside: Annotated[
+        bool, typer.Option("--allow-code-outside", help=ALLOW_CODE_HELP)] = False,
 ) -> None:
-    """Validate a case file (unknown keys, types, ranges, consistency) and describe it."""
+    """Validate a case file (unknown keys, types, ranges, consistency) and describe it.
+
+    A custom cross-section law is located and checked, never run (run, modes and critical
+    run it)."""
     from flexitube.case import Case
 
-    c = Case.from_toml(case)
+    c = Case.from_toml(case, allow_code_outside=allow_code_outside)
+    code = c.custom_code()
     if resolved:
         typer.echo(c.to_toml(), nl=False)
         return
@@ -189,6 +200,8 @@ def check(
         wave = exact_wave(c)
         system(c, wave=wave)
     typer.echo(f"{case}: valid. {c.title or c.name}")
+    if code is not None:
+        typer.echo(f"  runs Python code: the cross-section law is the {code} (not run by check)")
     typer.echo(
         f"  β = {g['beta']:.4g}, u = {g['u']:.4g}, γ = {g['gamma']:.4g} "
         f"(Païdoussis' groups), time scale L²√((M+m)/EI) = {g['time_scale']:.4g} s"
@@ -223,12 +236,14 @@ def modes(
         ),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    allow_code_outside: Annotated[
+        bool, typer.Option("--allow-code-outside", help=ALLOW_CODE_HELP)] = False,
 ) -> None:
     """Eigenvalues of the case linearised about its equilibrium (least stable first)."""
     from flexitube.case import Case
     from flexitube.case.build import linear_modes
 
-    c = Case.from_toml(case)
+    c = Case.from_toml(case, allow_code_outside=allow_code_outside)
     enable_compilation_cache()
     result = linear_modes(c, count=count)
     if as_json:
@@ -273,12 +288,14 @@ def critical(
     low: Annotated[float | None, typer.Option(help="Lower end of the search interval.")] = None,
     high: Annotated[float | None, typer.Option(help="Upper end of the search interval.")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
+    allow_code_outside: Annotated[
+        bool, typer.Option("--allow-code-outside", help=ALLOW_CODE_HELP)] = False,
 ) -> None:
     """Critical value of a case parameter: where the equilibrium first loses stability."""
     from flexitube.case import Case
     from flexitube.case.build import critical_value
 
-    c = Case.from_toml(case)
+    c = Case.from_toml(case, allow_code_outside=allow_code_outside)
     key = param or c.critical.param
     c.numeric(key)  # a numeric key, or a one-line error
     for name, v in (("--low", low), ("--high", high)):

@@ -96,6 +96,16 @@ def waves(
         ring_wave,
     )
 
+    numbers = {"speed": speed, "amplitude": amplitude, "wavelength": wavelength, "load": load,
+               "flow_speed": flow_speed, "pressure": pressure, "length": length,
+               "volume": volume, "curvature": curvature, "twist": twist,
+               "a_stretch": a_stretch, "a_curvature": a_curvature,
+               "inner_radius": inner_radius, "outer_radius": outer_radius,
+               "youngs_modulus": youngs_modulus, "wall_density": wall_density,
+               "fluid_density": fluid_density, "periods": periods}
+    for name, value in numbers.items():
+        if value is not None and not math.isfinite(value):
+            raise ParameterError(_opt_name(name), "must be a finite number", value)
     fam = FAMILIES.get(family.lower())
     if fam is None:
         raise ParameterError(
@@ -197,6 +207,11 @@ def waves(
     except ParameterError as exc:
         raise type(exc)(_opt_name(exc.name), exc.allowed, exc.got) from None
     summary = profile.summary()
+    bad = _first_non_finite(summary)
+    if bad is not None:  # e.g. a finite but absurd --speed 1e300: never exit 0 with inf/NaN
+        typer.echo(f"flexitube: error: the wave's {bad[0]} is {bad[1]}: these inputs are "
+                   "beyond what double precision represents", err=True)
+        raise typer.Exit(1)
     if json_output:
         typer.echo(json.dumps(summary, indent=2))
     else:
@@ -207,6 +222,24 @@ def waves(
         plot_profile(profile, plot)
     if out is not None:
         profile.to_xarray().to_netcdf(out)
+
+
+def _first_non_finite(value, key: str = ""):
+    """(key, value) of the first non-finite number in a nested summary, or None."""
+    if isinstance(value, dict):
+        items = value.items()
+    elif isinstance(value, list | tuple):
+        items = ((f"{key}[{i}]", v) for i, v in enumerate(value))
+    elif (isinstance(value, float) and not math.isfinite(value)) or value in (
+            "inf", "-inf", "nan"):  # Profile.summary writes non-finite numbers as text
+        return key, value
+    else:
+        return None
+    for k, v in items:
+        found = _first_non_finite(v, k if isinstance(value, list | tuple) else str(k))
+        if found is not None:
+            return found
+    return None
 
 
 def _print_summary(s: dict) -> None:

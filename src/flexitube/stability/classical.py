@@ -143,17 +143,35 @@ def mode_wavenumber(omega, u: float, pipe: ClassicalPipe) -> np.ndarray:
     return np.sqrt(N / 2 + np.sqrt(N * N / 4 + a * a))
 
 
+#: largest Chebyshev degree of the collocation (dense eigenproblems of size ≈ 2n)
+MAX_RESOLUTION = 200
+
+
 def auto_resolution(pipe: ClassicalPipe, u_max: float) -> int:
     """Chebyshev degree that resolves every mode able to go unstable for u ≤ ``u_max``.
 
     Unstable modes of a pipe have κ ≲ 1.1 (u² − Γ + Π + |γ|)^{1/2} (the infinite pipe's band is
     κ² < (1−β)u²; measured on the cantilever up to u = 30), so n is chosen with
-    :func:`trusted_wavenumber` (n) ≥ 1.2 (u_max² + |Π − Γ| + |γ|)^{1/2} + 6, at least 24 and at
-    most 48 (beyond, round-off of the fourth-derivative matrix, ~1e-16 n⁸, dominates).
+    :func:`trusted_wavenumber` (n) ≥ 1.2 (u_max² + |Π − Γ| + |γ|)^{1/2} + 6, at least 24.
+    Up to n = 48 the eigenvalues are accurate to ≲ 1e-7; a larger n (strong gravity, tension
+    or pressure, a high ``u_max``) is still used, as an unresolved spectrum is wrong, not just
+    inaccurate (a standing cantilever at γ = −2000 looked stable at n = 48 and diverges at
+    u = 0 at n = 120), but round-off of the fourth-derivative matrix grows like n⁸ (about
+    1e-5 at n = 96). Beyond n = 200 raises :class:`ParameterError` naming the group that asks
+    for it.
     """
-    N = u_max * u_max + abs(pipe.pressure - pipe.tension) + abs(pipe.gamma)
-    need = 1.2 * math.sqrt(max(N, 0.0)) + 6.0
-    return int(min(48, max(24, math.ceil(need / 0.7))))
+    terms = {"u_max": u_max * u_max, "gamma": abs(pipe.gamma),
+             "tension, pressure": abs(pipe.pressure - pipe.tension)}
+    N = sum(terms.values())
+    need = 1.2 * math.sqrt(max(N, 0.0)) + 6.0 if math.isfinite(N) else math.inf
+    if need > 0.7 * MAX_RESOLUTION:
+        name = max(terms, key=lambda k: terms[k])
+        n_max = (((0.7 * MAX_RESOLUTION - 6.0) / 1.2) ** 2)
+        raise ParameterError(name, f"too large for the collocation: u_max² + |γ| + |Π − Γ| "
+                             f"must be <= {n_max:.4g} (Chebyshev degree <= {MAX_RESOLUTION})",
+                             u_max if name == "u_max" else (
+                                 pipe.gamma if name == "gamma" else pipe.tension))
+    return int(max(24, math.ceil(need / 0.7)))
 
 
 class ClassicalModel:
@@ -178,8 +196,8 @@ class ClassicalModel:
             raise TypeError("pipe: expected a ClassicalPipe")
         if n is None:
             n = auto_resolution(pipe, u_max)
-        if int(n) != n or not 12 <= n <= 200:
-            raise ParameterError("resolution", "an integer in [12, 200]", n)
+        if int(n) != n or not 12 <= n <= MAX_RESOLUTION:
+            raise ParameterError("resolution", f"an integer in [12, {MAX_RESOLUTION}]", n)
         self.pipe = pipe
         self.n = int(n)
         self.kappa_max = trusted_wavenumber(self.n) if kappa_max is None else float(kappa_max)
