@@ -112,8 +112,11 @@ def test_groups_beyond_the_collocation_are_refused():
 
     from flexitube.errors import ParameterError
 
-    for pipe, u_max, name in ((ClassicalPipe(beta=0.2, gamma=-1e308), 20.0, "gamma"),
-                              (ClassicalPipe(beta=0.2, tension=1e308), 20.0, "tension"),
+    with pytest.raises(ParameterError, match=r"^gamma: must be in \[-10000.0, 10000.0\]"):
+        ClassicalPipe(beta=0.2, gamma=-1e308)
+    # within each group's range, but together beyond what degree 200 resolves
+    for pipe, u_max, name in ((ClassicalPipe(beta=0.2, gamma=-9000.0), 60.0, "gamma"),
+                              (ClassicalPipe(beta=0.2, tension=9000.0), 60.0, "tension"),
                               (ClassicalPipe(beta=0.2), 1e308, "u_max")):
         with pytest.raises(ParameterError, match=f"^{name}.*too large for the collocation"):
             stability(pipe, u_max=u_max)

@@ -300,3 +300,26 @@ def test_check_names_the_code_a_case_runs_and_never_runs_it(tmp_path, capsys):
     _one_line_error(capsys, "cross_section.function: is a file outside the case's folder")
     assert run(["check", str(outside), "--allow-code-outside"]) == 0
     assert not marker.exists()
+
+
+class _SelfTerminating(fake.FakeEngine):
+    """Sends this process SIGTERM after two chunks, as a scheduler stopping the job would."""
+
+    def run(self, callback):
+        import os
+        import signal
+
+        for i, c in enumerate(fake.chunks(self.times, self.n_elements, self.chunk)):
+            if i == 2:
+                os.kill(os.getpid(), signal.SIGTERM)
+            callback(c)
+        return None
+
+
+def test_sigterm_closes_the_results_as_interrupted(case_file, tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(runner, "default_engine", lambda case: _SelfTerminating(t_end=2.0))
+    assert run(["run", str(case_file), "-o", str(tmp_path / "t")]) == 143
+    assert "terminated" in capsys.readouterr().err
+    ds = load(tmp_path / "t")
+    assert ds.attrs["status"] == "interrupted" and "SIGTERM" in ds.attrs["error"]
+    assert ds.sizes["time"] == 20  # the two chunks written before the signal

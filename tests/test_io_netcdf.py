@@ -142,10 +142,25 @@ def test_file_of_a_killed_process_is_readable(tmp_path):
     finally:
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
+    import netCDF4
+
+    with netCDF4.Dataset(path) as raw:
+        assert raw.getncattr("status") == "running"  # never closed properly …
+        assert raw.getncattr("writer_pid") == proc.pid
     ds = load(path)
-    assert ds.attrs["status"] == "running"  # never closed properly …
+    # … the reader knows its writer is gone and says so, instead of "running" forever
+    assert ds.attrs["status"] == "interrupted"
+    assert f"(pid {proc.pid}) ended without closing the file" in ds.attrs["error"]
     assert ds.sizes["time"] >= 15 and ds.sizes["time"] % 5 == 0  # … but every chunk is there
     assert np.all(np.isfinite(ds["position"].values))
+
+
+def test_file_of_a_live_writer_reads_as_running(tmp_path):
+    import _fake_results as fake
+
+    writer = ResultsWriter(tmp_path / "live.nc", static=fake.static(4))
+    writer.append(next(fake.chunks(np.arange(0.0, 0.1, 0.02), 4, 5)))
+    assert load(tmp_path / "live.nc").attrs["status"] == "running"  # this process writes it
 
 
 def test_case_attributes_and_load_errors(tmp_path):

@@ -199,8 +199,9 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
             if on_compile is not None:
                 on_compile("done", seconds, cached)
         failure = engine.run(callback)
-    except KeyboardInterrupt:
-        writer.close("interrupted", error="interrupted by the user (KeyboardInterrupt)")
+    except KeyboardInterrupt as exc:
+        writer.close("interrupted", error=str(exc) or "interrupted by the user "
+                     "(KeyboardInterrupt)")
         raise
     except BaseException as exc:
         writer.close("failed", error=f"{type(exc).__name__}: {exc}"[:2000])

@@ -56,9 +56,9 @@ def dispersion(
     from flexitube.stability.groups import dimensionless_base, dimensionless_tube
 
     b = _num("--beta", beta, 0.0, 1.0, lo_open=True, hi_open=True)
-    uu = _num("--u", u, 0.0)
+    uu = _num("--u", u, 0.0, 1e3)  # beyond, k⁴ − (1 − β) u² k² overflows at the k range's top
     kmin = _num("--k-min", k_min, 0.0, lo_open=True)
-    kmax = _num("--k-max", k_max, kmin, lo_open=True)
+    kmax = _num("--k-max", k_max, kmin, 1e4, lo_open=True)
     try:
         npts = int(points)
     except ValueError:

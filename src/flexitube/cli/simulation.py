@@ -77,6 +77,35 @@ def _progress(console, name: str, t_end: float):
     return progress, task
 
 
+class _sigterm_interrupts:
+    """While active, SIGTERM (a job scheduler's or ``kill``'s stop) raises
+    :class:`~flexitube.errors.Terminated` in the main thread like Ctrl-C raises
+    KeyboardInterrupt, so that the results file is closed as ``interrupted`` instead of
+    staying ``running``. A no-op outside the main thread."""
+
+    def __enter__(self):
+        import signal
+        import threading
+
+        self._old = None
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.signal(signal.SIGTERM, self._raise)
+        return self
+
+    @staticmethod
+    def _raise(signum, frame):
+        from flexitube.errors import Terminated
+
+        raise Terminated("terminated by a signal (SIGTERM)")
+
+    def __exit__(self, *exc):
+        import signal
+
+        if self._old is not None:
+            signal.signal(signal.SIGTERM, self._old)
+        return False
+
+
 def execute(case, out: Path | None, *, quiet: bool = False, engine=None):
     """Run a case with the progress bar and summary of ``flexitube run``; returns RunResult."""
     from flexitube.case.runner import as_case, run_case
@@ -107,12 +136,16 @@ def execute(case, out: Path | None, *, quiet: bool = False, engine=None):
     if not quiet:
         console.print(f"[bold]flexitube run[/bold] {case.name}: setting up …")
     try:
-        result = run_case(case, out, progress=None if quiet else progress, engine=engine,
-                          on_compile=None if quiet else on_compile)
-    except KeyboardInterrupt:
+        with _sigterm_interrupts():
+            result = run_case(case, out, progress=None if quiet else progress, engine=engine,
+                              on_compile=None if quiet else on_compile)
+    except KeyboardInterrupt as exc:
+        from flexitube.errors import Terminated
+
         where = case.results_dir(out)
-        console.print(f"interrupted: the results saved so far are in {where}")
-        raise typer.Exit(130) from None
+        how = "terminated" if isinstance(exc, Terminated) else "interrupted"
+        console.print(f"{how}: the results saved so far are in {where}")
+        raise typer.Exit(143 if isinstance(exc, Terminated) else 130) from None
     finally:
         if state["progress"] is not None:
             state["progress"].stop()

@@ -20,6 +20,7 @@ from __future__ import annotations
 import datetime as _dt
 import logging
 import os
+import socket
 import time as _time
 from collections.abc import Mapping
 from pathlib import Path
@@ -113,6 +114,10 @@ class ResultsWriter:
                 "Conventions": "CF-1.10",
                 "created": _now(),
                 "status": "running",
+                # who writes it: a reader can tell a run that was killed (SIGKILL, a crash)
+                # from one still running (:func:`load`)
+                "writer_pid": os.getpid(),
+                "writer_host": socket.gethostname(),
             }
             meta.update({k: v for k, v in (attrs or {}).items() if v is not None})
             ds.setncatts({k: _attr(v) for k, v in meta.items()})
@@ -272,6 +277,21 @@ def results_path(path) -> Path:
     return p
 
 
+def _writer_gone(attrs) -> bool:
+    """True when the process that writes a ``running`` file is known to have ended: it ran on
+    this host and no process has its id any more."""
+    pid, host = attrs.get("writer_pid"), attrs.get("writer_host")
+    if pid is None or host != socket.gethostname():
+        return False
+    try:
+        os.kill(int(pid), 0)
+    except ProcessLookupError:
+        return True
+    except (PermissionError, OverflowError, ValueError):  # someone else's process: alive
+        return False
+    return False
+
+
 def load(path, *, require_frames: bool = True):
     """Read a results file (or a results directory) into memory as an ``xarray.Dataset``.
 
@@ -296,6 +316,10 @@ def load(path, *, require_frames: bool = True):
         reason = " ".join(str(exc).split())[:200]
         raise ParameterError("RESULTS", f"not a readable netCDF file ({reason})",
                              str(p)) from None
+    if ds.attrs.get("status") == "running" and _writer_gone(ds.attrs):
+        ds.attrs["status"] = "interrupted"
+        ds.attrs["error"] = (f"the run's process (pid {ds.attrs['writer_pid']}) ended without "
+                             "closing the file: killed (SIGKILL) or crashed")
     if "s_node" not in ds.variables or "status" not in ds.attrs:
         raise ParameterError("RESULTS", "is a netCDF file but not flexitube results (no s_node "
                              "coordinate or status attribute)", str(p))

@@ -67,11 +67,13 @@ class ClassicalPipe:
     * ``bc`` -- one of :data:`BOUNDARY_CONDITIONS` (end at ξ = 0 first).
     * ``beta`` -- mass ratio β = M/(M+m) ∈ [0, 1] (β = 1: massless wall, allowed).
     * ``gamma`` -- gravity γ = (M+m) g L³/EI, any sign (> 0 hanging, < 0 standing).
-    * ``alpha`` ≥ 0 Kelvin–Voigt, ``sigma`` ≥ 0 external damping, ``foundation`` k ≥ 0 Winkler.
-    * ``tension`` Γ, ``pressure`` Π: imposed tension and pressurisation (any sign); only Γ − Π
-      enters.  At a free end Γ − Π is a dead axial end load (eq. (2) of the module doc).
-    * ``end_mass`` μ_e ≥ 0, ``end_spring`` k_e ≥ 0: free-end point mass and translational
-      spring (only with a free end).
+    * ``alpha`` ∈ [0, 1] Kelvin–Voigt, ``sigma`` ∈ [0, 1e3] external damping, ``foundation``
+      k ∈ [0, 1e4] Winkler.
+    * ``tension`` Γ, ``pressure`` Π ∈ [−1e4, 1e4]: imposed tension and pressurisation; only
+      Γ − Π enters.  At a free end Γ − Π is a dead axial end load (eq. (2) of the module doc).
+      |γ| ≤ 1e4 as well (and :func:`auto_resolution` bounds their sum with u_max²).
+    * ``end_mass`` μ_e ∈ [0, 1e3], ``end_spring`` k_e ∈ [0, 1e4]: free-end point mass and
+      translational spring (only with a free end).
     """
 
     bc: str = "clamped-free"
@@ -88,16 +90,20 @@ class ClassicalPipe:
     def __post_init__(self):
         if self.bc not in BOUNDARY_CONDITIONS:
             raise ParameterError("bc", "one of " + ", ".join(BOUNDARY_CONDITIONS), self.bc)
+        # upper ends: far beyond any pipe (α ~ 1e-3, end masses ~ 1, γ ~ 100 in the
+        # literature); beyond them the collocation's matrices overflow or LAPACK fails
+        # (α = 1e308: "illegal value in geev"; end_spring = 1e308: ggev does not converge),
+        # so the groups are refused rather than answered wrongly
         fields = {
             "beta": (0.0, 1.0),
-            "gamma": (None, None),
-            "alpha": (0.0, None),
-            "sigma": (0.0, None),
-            "foundation": (0.0, None),
-            "tension": (None, None),
-            "pressure": (None, None),
-            "end_mass": (0.0, None),
-            "end_spring": (0.0, None),
+            "gamma": (-1e4, 1e4),
+            "alpha": (0.0, 1.0),
+            "sigma": (0.0, 1e3),
+            "foundation": (0.0, 1e4),
+            "tension": (-1e4, 1e4),
+            "pressure": (-1e4, 1e4),
+            "end_mass": (0.0, 1e3),
+            "end_spring": (0.0, 1e4),
         }
         for name, (lo, hi) in fields.items():
             v = check_range(name, getattr(self, name), lo, hi)
