@@ -165,6 +165,13 @@ def error(data) -> str:
         ({"integrator": {"time_step": 0.01}, "output": {"every": 0.001}},
          "output.every: must be >= integrator.time_step (0.01 s), got 0.001"),
         ({"tube": 3}, "tube: must be a table ([tube]), got 3"),
+        # a case file writes only inside its own folder
+        ({"output": {"directory": "../elsewhere"}},
+         "output.directory: must be a folder inside the case's folder (a relative path "
+         "without ..); write elsewhere with --out, got '../elsewhere'"),
+        ({"output": {"directory": "/etc/x"}},
+         "output.directory: must be a folder inside the case's folder (a relative path "
+         "without ..); write elsewhere with --out, got '/etc/x'"),
         # finite but beyond what the model represents (derived quantities overflow float64)
         ({"tube": {"length": 1e308}}, "tube.length: must be <= 100000 m, got 1e+308"),
         ({"tube": {"youngs_modulus": 1e308}},

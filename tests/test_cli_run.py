@@ -12,7 +12,7 @@ import pytest
 import _fake_results as fake
 from flexitube.case import runner
 from flexitube.cli import run
-from flexitube.io.netcdf import load
+from flexitube.io.netcdf import ResultsWriter, load
 
 CASE = """\
 title = "cli hose"
@@ -251,15 +251,21 @@ def test_results_commands_refuse_foreign_and_empty_files(tmp_path, capsys):
     xr.Dataset({"temperature": ("x", np.arange(3.0))}).to_netcdf(foreign)
     empty = tmp_path / "empty"  # a run that has not saved its first frame yet
     empty.mkdir()
-    from flexitube.io.netcdf import ResultsWriter
-
     ResultsWriter(empty / "results.nc", static=fake.static(4))
     garbage = tmp_path / "garbage.nc"
     garbage.write_bytes(b"\x89HDF\r\n" + b"\x00" * 100)
+    nans = tmp_path / "nans"  # every saved position NaN (written by an old version, say)
+    nans.mkdir()
+    writer = ResultsWriter(nans / "results.nc", static=fake.static(4))
+    chunk = next(fake.chunks(np.arange(0.0, 0.1, 0.02), 4, 5))
+    writer.append({k: np.full_like(v, np.nan) if k == "position" else v
+                   for k, v in chunk.items()})
+    writer.close("completed")
     for command in ("plot", "animate", "view", "vtk"):
         for path, needle in ((foreign, "RESULTS: is a netCDF file but not flexitube results"),
                              (empty, "RESULTS: holds no saved states yet (status 'running')"),
-                             (garbage, "RESULTS: not a readable netCDF file")):
+                             (garbage, "RESULTS: not a readable netCDF file"),
+                             (nans, "RESULTS: has no saved state with finite positions")):
             assert run([command, str(path), "-o", str(tmp_path / f"o-{command}")
                         + {"plot": ".png", "animate": ".gif", "view": ".html"}.get(command, "")
                         ]) == 2, (command, path)

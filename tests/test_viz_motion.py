@@ -88,3 +88,16 @@ def test_beating_modes_are_irregular_not_decaying():
             for f in (3.2, 4.1, 7.7, 11.3)) * 1e-3
     s = analyse_motion(T, y)
     assert s.kind == "oscillating" and "irregularly" in s.message
+
+
+def test_motion_faster_than_the_frames_is_unresolved():
+    # 45 Hz sampled at 100 Hz: 2.2 states per period, near the frames' Nyquist limit, where
+    # a faster motion (55 Hz, 145 Hz, …) would look the same: no verdict on it
+    t = np.arange(0.0, 2.0, 0.01)
+    s = analyse_motion(t, 1e-3 * np.sin(2 * np.pi * 45.0 * t))
+    assert s.kind == "unresolved" and "save more often" in s.message
+    assert s.frequency == pytest.approx(45.0, rel=0.05) and s.growth_rate is None
+    # the same motion sampled at 1 kHz (22 states per period) is analysed as usual
+    t = np.arange(0.0, 2.0, 0.001)
+    s = analyse_motion(t, 1e-3 * np.sin(2 * np.pi * 45.0 * t))
+    assert s.kind == "oscillating" and s.frequency == pytest.approx(45.0, rel=5e-3)

@@ -608,8 +608,8 @@ class OutputSection(Section):
     vtk: bool = field(False, "", "Also write a VTK time series (vtk/tube_*.vtp + tube.pvd) "
                       "for ParaView.")
     directory: str | None = field(
-        None, "", "Results directory (relative to the case file); default results/<case name>. "
-        "The command line's --out wins."
+        None, "", "Results directory, inside the case file's folder (relative, no ..); default "
+        "results/<case name> in the working directory. The command line's --out wins."
     )
 
     @model_validator(mode="after")
@@ -623,6 +623,16 @@ class OutputSection(Section):
                 close = difflib.get_close_matches(name, list(VARIABLES), n=1)
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
                 raise ConsistencyError("fields", f"unknown result variable {name!r}{hint}")
+        if self.directory is not None:
+            from pathlib import PurePath
+
+            # a case file decides where results go only inside its own folder: one from
+            # elsewhere must not write (or clear an earlier run's outputs) anywhere else
+            p = PurePath(self.directory)
+            if not self.directory.strip() or p.is_absolute() or ".." in p.parts:
+                raise ConsistencyError(
+                    "directory", "must be a folder inside the case's folder (a relative path "
+                    "without ..); write elsewhere with --out", self.directory)
         return self
 
 

@@ -24,6 +24,16 @@ def _out_path(results: Path, out: Path | None, default_name: str) -> Path:
     return base / default_name
 
 
+def _drawable(ds):
+    """``ds`` if at least one saved state has finite positions (else a one-line error: a
+    file written by another program, or by an old version that saved a blow-up's NaNs)."""
+    import numpy as np
+
+    if not np.isfinite(ds["position"].values).all(axis=(1, 2)).any():
+        raise ParameterError("RESULTS", "has no saved state with finite positions to draw")
+    return ds
+
+
 def _echo_written(path: Path) -> None:
     typer.echo(f"wrote {path}")
 
@@ -49,7 +59,7 @@ def plot(
         raise ParameterError("--what", f"must be one of {', '.join(KINDS)}", what)
     target = writable_file(_out_path(results, out, f"{what}.png"), "--out",
                            (".png", ".pdf", ".svg"))
-    ds = load(results)
+    ds = _drawable(load(results))
     _echo_written(save_figure(ds, target, what, dpi=dpi))
 
 
@@ -75,7 +85,7 @@ def animate(
     from flexitube.viz.animate import animate as make
 
     target = writable_file(_out_path(results, out, "animation.gif"), "--out", (".gif", ".mp4"))
-    ds = load(results)
+    ds = _drawable(load(results))
     _echo_written(make(ds, target, fps=fps, max_frames=frames, start=start, end=end))
 
 
@@ -91,7 +101,7 @@ def view(
     from flexitube.viz.viewer import write_viewer
 
     target = writable_file(_out_path(results, out, "view.html"), "--out", (".html", ".htm"))
-    ds = load(results)
+    ds = _drawable(load(results))
     path = write_viewer(ds, target, max_frames=frames)
     _echo_written(path)
     typer.echo(f"open it in a browser: file://{path.resolve()}")
@@ -114,5 +124,5 @@ def vtk(
 
     directory = writable_directory(_out_path(results, out, "vtk"), "--out")
     writable_file(directory.parent / "tube.pvd", "--out")
-    ds = load(results)
+    ds = _drawable(load(results))
     _echo_written(write_vtk(ds, directory, pvd=directory.parent / "tube.pvd"))

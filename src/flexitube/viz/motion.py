@@ -35,6 +35,10 @@ import dataclasses
 
 import numpy as np
 
+#: fewer saved states per period than this and an oscillation is "unresolved": at the
+#: frames' Nyquist limit (2 per period) any faster motion aliases to it
+UNRESOLVED_FRAMES_PER_PERIOD = 4.0
+
 
 @dataclasses.dataclass(frozen=True)
 class MotionSummary:
@@ -42,7 +46,9 @@ class MotionSummary:
 
     Attributes:
 
-    * ``kind`` -- "stable", "oscillating", "fluttering", "diverged" or "failed".
+    * ``kind`` -- "stable", "oscillating", "fluttering", "diverged", "unresolved" (the
+      saved states are too sparse for the motion: fewer than
+      :data:`UNRESOLVED_FRAMES_PER_PERIOD` per period) or "failed".
     * ``frequency`` -- oscillation frequency, Hz (None if not oscillatory).
     * ``amplitude`` -- half peak-to-peak lateral motion over the final window, m.
     * ``growth_rate`` -- envelope growth rate σ (1/s; negative = decaying), None if undefined.
@@ -149,6 +155,16 @@ def analyse_motion(time, displacement, *, length: float = 1.0, node: int | None 
             freq = (len(te) - 1) / (2 * (te[-1] - te[0]))
         else:
             freq = (len(cross) - 1) / (2 * (cross[-1] - cross[0]))
+    if freq is not None:
+        per_period = 1.0 / (freq * float(np.median(np.diff(t))))
+        if per_period < UNRESOLVED_FRAMES_PER_PERIOD:
+            # the frames alias the motion: its frequency (and any growth) cannot be told
+            amp = 0.5 * float(np.ptp(yh))
+            return MotionSummary(
+                "unresolved", freq, amp, None, float(np.linalg.norm(d[half].mean(axis=0))),
+                node, f"unresolved: the saved states oscillate at {_fmt(freq)} Hz, only "
+                f"{per_period:.2g} per period (the motion may be faster, aliased); save "
+                "more often (output.every) to analyse it")
     window = max(0.25 * span, 3.0 / freq) if freq else 0.25 * span
     window = min(window, 0.5 * span)
     last = t >= t[-1] - window
