@@ -122,7 +122,8 @@ def test_output_paths_are_checked_before_any_work(case_file, tmp_path, fake_engi
     a_file = tmp_path / "a_file"
     a_file.write_text("not a directory")
     for out, needle in ((a_file, "--out: is an existing file"),
-                        (a_file / "sub", "--out: cannot be written")):
+                        (a_file / "sub", "--out: cannot be written"),
+                        ("", "--out: must name a directory")):
         assert run(["run", str(case_file), "-o", str(out), "-q"]) == 2
         err = capsys.readouterr().err.strip()
         assert err.startswith(f"flexitube: error: {needle}") and "\n" not in err, err

@@ -180,7 +180,7 @@ def _report(result, case, quiet: bool) -> None:
 def run(
     case: Annotated[Path, typer.Argument(help=CASE_HELP)],
     out: Annotated[
-        Path | None,
+        str | None,
         typer.Option(
             "--out",
             "-o",
@@ -197,8 +197,10 @@ def run(
     """Simulate a case; results (netCDF, optional VTK) are written as the run goes."""
     from flexitube.case import Case
 
-    result = execute(Case.from_toml(case, allow_code_outside=allow_code_outside), out,
-                     quiet=quiet)
+    if out is not None and not out.strip():  # an empty --out would be the working directory
+        raise ParameterError("--out", "must name a directory (use --out . for this one)", out)
+    result = execute(Case.from_toml(case, allow_code_outside=allow_code_outside),
+                     None if out is None else Path(out), quiet=quiet)
     if result.status != "completed":
         raise typer.Exit(1)
 
