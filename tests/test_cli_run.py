@@ -330,3 +330,25 @@ def test_sigterm_closes_the_results_as_interrupted(case_file, tmp_path, monkeypa
     ds = load(tmp_path / "t")
     assert ds.attrs["status"] == "interrupted" and "SIGTERM" in ds.attrs["error"]
     assert ds.sizes["time"] == 20  # the two chunks written before the signal
+
+
+def test_a_run_whose_results_cannot_fit_on_the_disk_is_refused(case_file, tmp_path,
+                                                               fake_engine, monkeypatch, capsys):
+    import collections
+    import shutil
+
+    from flexitube.case import Case
+    from flexitube.case.runner import results_size
+
+    states, size = results_size(Case.from_toml(case_file))
+    # the estimate is what a float64 file of these fields holds: position alone, N + 1 nodes
+    c = Case.from_toml(case_file).with_value("output.fields", ["position"])
+    nodes = c.discretisation.elements + 1
+    assert results_size(c) == (states, states * nodes * 3 * 8)
+    usage = collections.namedtuple("usage", "total used free")
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: usage(size, 0, size // 2))
+    assert run(["run", str(case_file), "-o", str(tmp_path / "full"), "-q"]) == 2
+    _one_line_error(capsys, "output.every: the results would take up to")
+    assert fake_engine == [] and not (tmp_path / "full" / "results.nc").exists()
+    monkeypatch.setattr(shutil, "disk_usage", lambda path: usage(size, 0, 2 * size))
+    assert run(["run", str(case_file), "-o", str(tmp_path / "fits"), "-q"]) == 0

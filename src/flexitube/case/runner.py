@@ -16,6 +16,7 @@ A results directory holds::
 from __future__ import annotations
 
 import dataclasses
+import math
 import time as _time
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -147,6 +148,38 @@ def prepare_directory(directory: Path, name: str) -> Path:
     return directory
 
 
+def results_size(case: Case) -> tuple[int, int]:
+    """(saved states, bytes) of a run's results file before compression: every saved field
+    of :data:`flexitube.io.schema.VARIABLES` in float64 per state (an upper bound: the file
+    is compressed losslessly), plus the VTK series when ``output.vtk``."""
+    from flexitube.io.schema import COMPONENTS, VARIABLES
+
+    n = case.discretisation.elements
+    cyclic = case.boundary.topology != "open"
+    sizes = {"node": n if cyclic else n + 1, "element": n, "joint": n if cyclic else n - 1,
+             **{k: len(v) for k, v in COMPONENTS.items()}}
+    fields = case.output.fields
+    names = VARIABLES if "all" in fields else {*fields, "position"}
+    per_state = sum(8 * math.prod(sizes.get(d, 1) for d in VARIABLES[k].dims) for k in names)
+    states = int(case.run.duration / case.save_every + 1e-9) + 1
+    total = states * per_state * (2 if case.output.vtk else 1)
+    return states, total
+
+
+def check_disk_space(case: Case, directory: Path) -> None:
+    """Refuse (one line, output.every) a run whose results would not fit on the disk of
+    ``directory``: better than a run that fails when the disk is full, hours in."""
+    import shutil
+
+    states, need = results_size(case)
+    free = shutil.disk_usage(directory).free
+    if need > free:
+        raise ParameterError(
+            "output.every", f"the results would take up to {need / 1e9:.3g} GB ({states} saved "
+            f"states) and {directory} has {free / 1e9:.3g} GB free: save less often or fewer "
+            "output.fields", case.save_every)
+
+
 def run_case(case, out=None, *, progress: Callable[[float, float], None] | None = None,
              engine: Engine | None = None,
              on_compile: Callable[[str, float | None, bool], None] | None = None
@@ -168,6 +201,7 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
     case = as_case(case)
     directory = prepare_directory(case.results_dir(out),
                                   "--out" if out is not None else "output.directory")
+    check_disk_space(case, directory)
     (directory / "case.toml").write_text(case.text, encoding="utf-8")
     (directory / "resolved.toml").write_text(case.to_toml(), encoding="utf-8")
     if engine is None:
