@@ -20,6 +20,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from flexitube.case.case import _toml_value as scalar_toml
 from flexitube.case.schema import SECTIONS
 from flexitube.cli import run
 
@@ -75,20 +76,15 @@ def case_tables(draw):
 
 
 def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return "nan" if math.isnan(v) else ("inf" if v == math.inf else
-                                            "-inf" if v == -math.inf else repr(v))
+    """TOML for any generated value: strings with any character (JSON escapes are TOML's),
+    inline tables anywhere; numbers and booleans as the resolved case writes them."""
     if isinstance(v, str):
         return json.dumps(v, ensure_ascii=False)
     if isinstance(v, list):
         return "[" + ", ".join(map(_toml_value, v)) + "]"
     if isinstance(v, dict):
         return "{" + ", ".join(f"{json.dumps(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
-    raise TypeError(type(v))
+    return scalar_toml(v)
 
 
 def to_toml(tables: dict) -> str:
