@@ -16,6 +16,7 @@ import json
 import math
 import re
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -157,3 +158,50 @@ def test_known_hostile_cases_are_one_line_errors(tables, tmp_path, capsys):
     cap = capsys.readouterr()
     assert code == 2
     assert_contract(code, cap.out, cap.err, tables)
+
+
+RUN_CASE = """\
+[tube]
+length = 0.5
+youngs_modulus = {E!r}
+[fluid]
+speed = {U!r}
+[initial]
+perturbation = {a!r}
+[discretisation]
+elements = 4
+[integrator]
+time_step = {dt!r}
+[run]
+duration = 0.01
+[output]
+every = 0.005
+"""
+
+
+@settings(max_examples=5, derandomize=True, deadline=None, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(E=st.sampled_from([1e3, 5e6, 2e11, 1e13]), U=st.sampled_from([0.0, 3.0, 40.0, 300.0]),
+       a=st.sampled_from([0.0, 1e-3, 0.3]), dt=st.sampled_from([1e-3, 2.5e-4]))
+def test_short_runs_keep_the_contract(E, U, a, dt, tmp_path, capsys):
+    # one tube structure, so one compile: the values are data. Whatever they are, the run
+    # ends in exit 0 (finite summary), 1 (one line naming the cause) or 2 (one line naming
+    # the key), and its results file holds finite saved states only
+    from flexitube.io.netcdf import load
+
+    path = tmp_path / "run.toml"
+    path.write_text(RUN_CASE.format(E=E, U=U, a=a, dt=dt))
+    out = tmp_path / "out"
+    code = run(["run", str(path), "-o", str(out), "-q"])
+    cap = capsys.readouterr()
+    assert code in (0, 1, 2), (code, cap.err)
+    if code == 0:
+        assert not NON_FINITE.search(cap.out), cap.out
+    if code == 1:  # the summary says why (stdout with --quiet)
+        assert (cap.out + cap.err).strip() and "Traceback" not in cap.err, (cap.out, cap.err)
+    if code == 2:
+        assert_contract(code, cap.out, cap.err, (E, U, a, dt))
+    if (out / "results.nc").exists():
+        ds = load(out, require_frames=False)
+        if "position" in ds:
+            assert np.isfinite(ds["position"].values).all()
