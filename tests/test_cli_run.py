@@ -352,3 +352,18 @@ def test_a_run_whose_results_cannot_fit_on_the_disk_is_refused(case_file, tmp_pa
     assert fake_engine == [] and not (tmp_path / "full" / "results.nc").exists()
     monkeypatch.setattr(shutil, "disk_usage", lambda path: usage(size, 0, 2 * size))
     assert run(["run", str(case_file), "-o", str(tmp_path / "fits"), "-q"]) == 0
+
+
+def test_a_run_too_large_for_the_memory_is_refused_before_any_work(tmp_path, monkeypatch,
+                                                                   capsys):
+    from flexitube.case.runner import MEMORY_BASE, MEMORY_PER_ELEMENT
+
+    built = []
+    monkeypatch.setattr(runner, "default_engine", lambda case: built.append(case))
+    monkeypatch.setattr(runner, "available_memory", lambda: 4e9)
+    big = tmp_path / "big.toml"
+    big.write_text(CASE + "[discretisation]\nelements = 100000\n")
+    assert MEMORY_BASE + MEMORY_PER_ELEMENT * 100000 > 4e9
+    assert run(["run", str(big), "-o", str(tmp_path / "big"), "-q"]) == 2
+    _one_line_error(capsys, "discretisation.elements: a run of 100000 elements needs about")
+    assert built == []

@@ -180,6 +180,39 @@ def check_disk_space(case: Case, directory: Path) -> None:
             "output.fields", case.save_every)
 
 
+# Peak resident memory of `flexitube run` (the nonlinear simulator, implicit), measured on
+# the project machine for N = 8 / 1000 / 4000 / 8000 elements (benchmarks/README.md):
+# JAX and the compiled step, plus a part linear in N. Used to refuse, before any work, a
+# run that cannot fit in the machine's memory (it would swap or be killed).
+MEMORY_BASE = 1.3e9  # bytes
+MEMORY_PER_ELEMENT = 1.5e5  # bytes
+
+
+def available_memory() -> float | None:
+    """Bytes of this machine's memory (Linux ``MemTotal``; what other processes hold may be
+    freed or swapped, so only a run beyond the whole memory is sure to fail), or None."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemTotal:"):
+                return float(line.split()[1]) * 1024.0
+    except OSError:
+        return None
+    return None
+
+
+def check_memory(case: Case) -> None:
+    """Refuse (one line, discretisation.elements) a run whose estimated peak memory
+    (:data:`MEMORY_BASE` + :data:`MEMORY_PER_ELEMENT` × N) exceeds what is available."""
+    n = case.discretisation.elements
+    need = MEMORY_BASE + MEMORY_PER_ELEMENT * n
+    have = available_memory()
+    if have is not None and need > have:
+        raise ParameterError(
+            "discretisation.elements", f"a run of {n} elements needs about {need / 1e9:.3g} GB "
+            f"of memory ({MEMORY_BASE / 1e9:g} GB + {MEMORY_PER_ELEMENT / 1e6:g} MB per element, "
+            f"measured) and this machine has {have / 1e9:.3g} GB: use fewer elements", n)
+
+
 def run_case(case, out=None, *, progress: Callable[[float, float], None] | None = None,
              engine: Engine | None = None,
              on_compile: Callable[[str, float | None, bool], None] | None = None
@@ -202,6 +235,8 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
     directory = prepare_directory(case.results_dir(out),
                                   "--out" if out is not None else "output.directory")
     check_disk_space(case, directory)
+    if engine is None:
+        check_memory(case)
     (directory / "case.toml").write_text(case.text, encoding="utf-8")
     (directory / "resolved.toml").write_text(case.to_toml(), encoding="utf-8")
     if engine is None:
