@@ -3,11 +3,12 @@
 Case files are generated from the schema itself: any section, any key (and misspelt or
 unknown ones), with values that are plausible (near the default), hostile (NaN, ±inf, 1e308,
 negative, zero), of the wrong type (strings, booleans, lists, tables) or deeply nested. Each
-goes through ``flexitube check`` in-process, and options through the classical
-``flexitube stability`` commands. The contract of docs/user/results.md: exit 0 with only
-finite numbers in the output, or exit 2 with one line that names a key or an option — never
-a traceback (an exception escaping the CLI fails the test), never inf/NaN printed as a
-result.
+goes through ``flexitube check`` in-process, options through the classical ``flexitube
+stability`` commands, and a few hostile values through short runs of one tube structure.
+The contract of docs/user/results.md: exit 0 with only finite numbers in the output, exit 1
+with the cause (runs), or exit 2 with one line that names a key or an option — never a
+traceback (an exception escaping the CLI fails the test), never a hang (each command must
+end within :data:`HANG_S`), never inf/NaN printed as a result.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import time
 
 import numpy as np
 import pytest
@@ -99,6 +101,18 @@ def to_toml(tables: dict) -> str:
 NON_FINITE = re.compile(r"(?<![A-Za-z_])(nan|-?inf)(?![A-Za-z_])", re.IGNORECASE)
 
 
+# "never a hang": no input may keep a command busy for long (check takes ~40 ms, a classical
+# scan ≤ 1 s here; a run of one structure ≤ 30 s with its compile)
+HANG_S = 60.0
+
+
+def timed_run(argv) -> int:
+    start = time.perf_counter()
+    code = run(argv)
+    assert time.perf_counter() - start < HANG_S, ("hang", argv)
+    return code
+
+
 def assert_contract(code: int, out: str, err: str, argv) -> None:
     assert code in (0, 2), (code, argv, err)
     if code == 2:
@@ -114,7 +128,7 @@ def assert_contract(code: int, out: str, err: str, argv) -> None:
 def test_check_keeps_the_contract_on_generated_case_files(tables, tmp_path, capsys):
     path = tmp_path / "fuzz.toml"
     path.write_text(to_toml(tables), encoding="utf-8")
-    code = run(["check", str(path)])
+    code = timed_run(["check", str(path)])
     cap = capsys.readouterr()
     assert_contract(code, cap.out, cap.err, tables)
     if code == 2:  # the line names the dotted key (or the case / its file)
@@ -142,7 +156,7 @@ def test_stability_options_keep_the_contract(command, options, capsys):
         options.pop("--u", None)
         options.pop("--k-max", None)
     argv = ["stability", command, "--json"] + [f"{k}={v}" for k, v in options.items()]
-    code = run(argv)
+    code = timed_run(argv)
     cap = capsys.readouterr()
     assert_contract(code, cap.out.replace("NaN", "nan"), cap.err, argv)
 
@@ -192,7 +206,7 @@ def test_short_runs_keep_the_contract(E, U, a, dt, tmp_path, capsys):
     path = tmp_path / "run.toml"
     path.write_text(RUN_CASE.format(E=E, U=U, a=a, dt=dt))
     out = tmp_path / "out"
-    code = run(["run", str(path), "-o", str(out), "-q"])
+    code = timed_run(["run", str(path), "-o", str(out), "-q"])
     cap = capsys.readouterr()
     assert code in (0, 1, 2), (code, cap.err)
     if code == 0:
