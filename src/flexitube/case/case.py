@@ -406,6 +406,14 @@ class Case(CaseModel):
         file does not exist; executes nothing."""
         if self.cross_section.law != "custom":
             return None
+        file, module, attr = self._custom_source()
+        if file is None:
+            return f"function {attr!r} of the installed module {module!r}"
+        return f"function {attr!r} of {file}"
+
+    def _custom_source(self) -> tuple[Path | None, str, str]:
+        """(resolved file or None, module name, function name) of the custom law, after the
+        rules of :meth:`custom_code`; executes nothing."""
         spec_text = self.cross_section.function
         target, _, attr = spec_text.rpartition(":")
         if not target.endswith(".py"):
@@ -414,7 +422,7 @@ class Case(CaseModel):
                     "cross_section.function", "imports an installed module, code from outside "
                     "the case's folder: allowed only with --allow-code-outside "
                     "(allow_code_outside=True)", spec_text)
-            return f"function {attr!r} of the installed module {target!r}"
+            return None, target, attr
         file = (self.base_dir / target).resolve()
         folder = self.base_dir.resolve()
         if not self._allow_code_outside and not file.is_relative_to(folder):
@@ -423,25 +431,23 @@ class Case(CaseModel):
                 "allowed only with --allow-code-outside (allow_code_outside=True)", spec_text)
         if not file.is_file():
             raise ParameterError("cross_section.function", f"no such file {file}", spec_text)
-        return f"function {attr!r} of {file}"
+        return file, f"flexitube_case_{file.stem}", attr
 
     def _custom_function(self):
         import importlib
         import importlib.util
 
-        self.custom_code()  # allowed, and its file exists
+        file, module_name, attr = self._custom_source()  # allowed, and its file exists
         spec_text = self.cross_section.function
-        target, _, attr = spec_text.rpartition(":")
         try:
-            if target.endswith(".py"):
-                file = (self.base_dir / target).resolve()
-                spec = importlib.util.spec_from_file_location(f"flexitube_case_{file.stem}", file)
+            if file is not None:
+                spec = importlib.util.spec_from_file_location(module_name, file)
                 if spec is None or spec.loader is None:
                     raise FileNotFoundError(str(file))
                 module = importlib.util.module_from_spec(spec)
                 spec.loader.exec_module(module)
             else:
-                module = importlib.import_module(target)
+                module = importlib.import_module(module_name)
             fn = getattr(module, attr)
         except Exception as exc:  # noqa: BLE001  (any failure to import is a bad key value)
             raise ParameterError(

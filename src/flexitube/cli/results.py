@@ -24,16 +24,6 @@ def _out_path(results: Path, out: Path | None, default_name: str) -> Path:
     return base / default_name
 
 
-def _drawable(ds):
-    """``ds`` if at least one saved state has finite positions (else a one-line error: a
-    file written by another program, or by an old version that saved a blow-up's NaNs)."""
-    import numpy as np
-
-    if not np.isfinite(ds["position"].values).all(axis=(1, 2)).any():
-        raise ParameterError("RESULTS", "has no saved state with finite positions to draw")
-    return ds
-
-
 def _echo_written(path: Path) -> None:
     typer.echo(f"wrote {path}")
 
@@ -52,14 +42,14 @@ def plot(
     dpi: Annotated[int, typer.Option(min=20, max=1200, help="Resolution of raster images.")] = 120,
 ) -> None:
     """Plot a run: tip motion, energy budget, space–time map or snapshots of the tube."""
-    from flexitube.io.netcdf import load
+    from flexitube.io.netcdf import drawable, load
     from flexitube.viz.plots import KINDS, save_figure
 
     if what not in KINDS:
         raise ParameterError("--what", f"must be one of {', '.join(KINDS)}", what)
     target = writable_file(_out_path(results, out, f"{what}.png"), "--out",
                            (".png", ".pdf", ".svg"))
-    ds = _drawable(load(results))
+    ds = drawable(load(results))
     _echo_written(save_figure(ds, target, what, dpi=dpi))
 
 
@@ -81,11 +71,11 @@ def animate(
     end: Annotated[float | None, typer.Option(help="End at this time (s).")] = None,
 ) -> None:
     """Animate a run (side view in the plane of motion) as a GIF or MP4."""
-    from flexitube.io.netcdf import load
+    from flexitube.io.netcdf import drawable, load
     from flexitube.viz.animate import animate as make
 
     target = writable_file(_out_path(results, out, "animation.gif"), "--out", (".gif", ".mp4"))
-    ds = _drawable(load(results))
+    ds = drawable(load(results))
     _echo_written(make(ds, target, fps=fps, max_frames=frames, start=start, end=end))
 
 
@@ -97,11 +87,11 @@ def view(
     frames: Annotated[int, typer.Option(min=2, max=20000, help="Number of frames kept.")] = 300,
 ) -> None:
     """Write a self-contained interactive HTML page: 3D tube, time slider, play, rotate."""
-    from flexitube.io.netcdf import load
+    from flexitube.io.netcdf import drawable, load
     from flexitube.viz.viewer import write_viewer
 
     target = writable_file(_out_path(results, out, "view.html"), "--out", (".html", ".htm"))
-    ds = _drawable(load(results))
+    ds = drawable(load(results))
     path = write_viewer(ds, target, max_frames=frames)
     _echo_written(path)
     typer.echo(f"open it in a browser: file://{path.resolve()}")
@@ -119,10 +109,10 @@ def vtk(
     ] = None,
 ) -> None:
     """Export a run as a VTK time series (tube.pvd + vtk/*.vtp) for ParaView."""
-    from flexitube.io.netcdf import load
+    from flexitube.io.netcdf import drawable, load
     from flexitube.io.vtk import write_vtk
 
     directory = writable_directory(_out_path(results, out, "vtk"), "--out")
     writable_file(directory.parent / "tube.pvd", "--out")
-    ds = _drawable(load(results))
+    ds = drawable(load(results))
     _echo_written(write_vtk(ds, directory, pvd=directory.parent / "tube.pvd"))

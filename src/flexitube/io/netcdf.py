@@ -292,6 +292,17 @@ def _writer_gone(attrs) -> bool:
     return False
 
 
+def drawable(ds):
+    """``ds`` if at least one saved state has finite positions, else :class:`ParameterError`
+    (RESULTS): a file written by another program, or by an old version that saved a
+    blow-up's NaNs, has nothing to draw."""
+    from flexitube.errors import ParameterError
+
+    if not np.isfinite(ds["position"].values).all(axis=(1, 2)).any():
+        raise ParameterError("RESULTS", "has no saved state with finite positions to draw")
+    return ds
+
+
 def load(path, *, require_frames: bool = True):
     """Read a results file (or a results directory) into memory as an ``xarray.Dataset``.
 

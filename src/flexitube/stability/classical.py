@@ -172,9 +172,9 @@ def auto_resolution(pipe: ClassicalPipe, u_max: float) -> int:
     need = 1.2 * math.sqrt(max(N, 0.0)) + 6.0 if math.isfinite(N) else math.inf
     if need > 0.7 * MAX_RESOLUTION:
         name = max(terms, key=lambda k: terms[k])
-        n_max = (((0.7 * MAX_RESOLUTION - 6.0) / 1.2) ** 2)
+        limit = ((0.7 * MAX_RESOLUTION - 6.0) / 1.2) ** 2  # the N that needs degree 200
         raise ParameterError(name, f"too large for the collocation: u_max² + |γ| + |Π − Γ| "
-                             f"must be <= {n_max:.4g} (Chebyshev degree <= {MAX_RESOLUTION})",
+                             f"must be <= {limit:.4g} (Chebyshev degree <= {MAX_RESOLUTION})",
                              u_max if name == "u_max" else (
                                  pipe.gamma if name == "gamma" else pipe.tension))
     return int(max(24, math.ceil(need / 0.7)))

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from flexitube.errors import ParameterError
+from flexitube.io.netcdf import drawable
 from flexitube.viz.plots import TUBE_COLOUR, project, view_basis
 
 
@@ -67,8 +68,7 @@ def animate(ds, out, *, fps: int = 20, max_frames: int = 300, dpi: int = 80,
         raise ParameterError("--out", "must end in .gif or .mp4", str(out))
     if ds.sizes.get("time", 0) == 0:
         raise ParameterError("RESULTS", "the results file holds no saved states yet")
-    if not np.isfinite(ds["position"].values).all(axis=(1, 2)).any():
-        raise ParameterError("RESULTS", "has no saved state with finite positions to draw")
+    drawable(ds)
     ffmpeg = _ffmpeg() if suffix == ".mp4" else None
     basis = view_basis(ds)
     p = project(ds, basis)
