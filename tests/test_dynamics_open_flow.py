@@ -3,6 +3,10 @@
 energy budget), the inflow laws themselves, a tube with closed ends (no through-flow) and a
 user-written cross-section law."""
 
+import dataclasses
+from pathlib import Path
+
+import jax
 import numpy as np
 import pytest
 
@@ -10,6 +14,7 @@ from flexitube._jax import jnp
 from flexitube.dynamics import ImplicitMidpoint, Inflow, initial_state, simulate, tube_system
 from flexitube.model import ConstantArea, StrainArea, Tube
 
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 A0, RHO, P_EXT = 0.01, 100.0, 5.0  # m², kg/m³, Pa
 U, T_RAMP = 2.0, 0.2  # m/s, s
 # EI = 1, wall mass 1 kg/m, L = 1 m; axial/shear stiffness 1e9 N: the pressure of the
@@ -206,3 +211,24 @@ def test_a_run_from_an_equilibrium_saves_its_pressure_from_the_first_frame():
     sol = simulate(s, ImplicitMidpoint(1e-3), eq.state, t1=5e-3)
     err = np.abs(sol["pressure"] - p_eq[None, :]).max(axis=1)
     assert np.all(err < 1e-9 * np.abs(p_eq).max()), err  # measured 1.3e-11 relative
+
+
+def test_a_long_hose_full_of_water_takes_its_first_step():
+    # a 6 m garden hose (EI = 0.041 N m², water, Δs = 0.6 m) bent by 1 mm at rest: the
+    # pressure multipliers' round-off in a step grows like ρ(Δs/Δt)² (5e-5 Pa here) while
+    # the relative test's floor EI/(A0 L²) shrinks like 1/L² (3.8 Pa): the multipliers'
+    # update stagnated at 1e-5 relative, above the old fixed 1e-6, and the first step never
+    # converged with any Newton matrix. Measured now: 3 iterations.
+    from flexitube.case import Case, build
+    case = (Case.from_toml(EXAMPLES / "garden_hose_flutter.toml")
+            .with_value("tube.length", 6.0).with_value("fluid.speed", 0.0)
+            .with_value("discretisation.elements", 10)
+            .with_value("integrator.time_step", 1e-4))
+    sys = build.system(case)
+    state = build.initial_state(case, sys)
+    # a fresh Jacobian for the step (the run's chord Newton starts from one too; full Newton
+    # stalled at the same update)
+    integ = dataclasses.replace(build.integrator(case, sys), jacobian="step")
+    _, info = jax.jit(integ.step)(sys, state)
+    assert bool(info["converged"]), info
+    assert int(info["iterations"]) <= 5, info

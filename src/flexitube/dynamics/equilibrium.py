@@ -79,7 +79,7 @@ def _newton_update(sys: TubeSystem, lay, R, blocks, mu, tol: float, m_prev: floa
     X = np.zeros_like(dX)
     if lay.cell == 8:
         X[:, 7][free[:, 7]] = mu_cells(lay, sys, mu)[free[:, 7]]
-    err, _, m = _err_of(lay, dX, X, tol, m_prev)
+    err, _, m, _ = _err_of(lay, dX, X, tol, m_prev)
     return dX, err, m
 
 

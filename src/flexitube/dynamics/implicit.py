@@ -183,6 +183,11 @@ class ImplicitMidpoint:
         """The step's Newton problem: (F, X0, layout, X -> (cfg1, mu))."""
         dt = self.dt
         lay = make_layout(sys)
+        if lay.mu_floor is not None:
+            # round-off level of μ in this step's solve (flexitube.dynamics.newton.MU_NOISE)
+            noise = (jnp.finfo(jnp.result_type(state.mu)).eps * sys.tube.fluid_density
+                     * (jnp.max(jnp.asarray(sys.ds)) / dt) ** 2)
+            lay = dataclasses.replace(lay, mu_noise=noise)
         cfg0, p0, t0 = state.config, state.momentum, state.t
         fixed = jnp.asarray(lay.fixed)
         presc = jnp.zeros((lay.n_cells, lay.cell))

@@ -34,6 +34,9 @@ class Layout:
     # pressure floor (Pa) of the multipliers' relative convergence test (None: no fluid);
     # see flexitube.dynamics.newton.MU_RTOL
     mu_floor: object = None  # scalar (traced under jit) or None
+    # round-off level (Pa) of the multipliers in a time step's solve (None: not a time
+    # step); see flexitube.dynamics.newton.MU_NOISE
+    mu_noise: object = None
 
     @property
     def n_blocks(self):

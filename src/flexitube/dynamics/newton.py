@@ -60,48 +60,63 @@ def _solve(lay, fac, srow, R):
 # accelerating plug flow in a nearly rigid pipe: its labels are fixed by the linear
 # constraints alone), and μ enters the pressure, the inlet reaction and the energy budget.
 MU_RTOL = 1e-9
-# ... unless the multipliers' update has stopped shrinking (θ_μ ≥ MU_STAGNATION) below
-# MU_RTOL_FLOOR: the saddle-point solve (block elimination without pivoting across blocks)
+# ... unless the multipliers' update has stopped shrinking (θ_μ ≥ MU_STAGNATION) at their
+# round-off floor: the saddle-point solve (block elimination without pivoting across blocks)
 # has a round-off floor in μ that can lie above MU_RTOL (seen: 1e-8 relative on the flowing
 # garden hose, where the chord iteration then refreshed its Jacobian at every step to chase
-# noise). μ does not feed back into the state within a step, so 1e-6 is far below any
-# physical use of the pressure and still far below the O(1e-3) error the test guards against.
+# noise). The floor is accepted below MU_RTOL_FLOOR relative, or, in a time step, below
+# MU_NOISE times the round-off level of the label rows, Layout.mu_noise = ε ρ (Δs/Δt)²
+# (the rows balance the fluid's inertia, of order ρ Δs²/Δt per unit label; μ enters them
+# times Δt). That level grows like L²/Δt² while the relative test's floor EI/(A0 L²)
+# shrinks: a 6 m hose at Δt = 1e-4 s stagnates at |δμ| ≈ 5e-5 Pa, which is 1e-5 relative to
+# the floor, and without this bound its first step never converged. μ does not feed back
+# into the state within a step, so either bound is far below any physical use of the
+# pressure and still far below the O(1e-3) error the relative test guards against.
 MU_RTOL_FLOOR = 1e-6
+MU_NOISE = 1e4
 MU_STAGNATION = 0.5
 
 
 def _update_size(lay, dX, X):
-    """(max_j |δX_j| / scale_j over the primal slots, max|δμ| / (max|μ| + floor)); the second
-    is 0 without a multiplier test (no fluid, cyclic tubes). NumPy in, NumPy out."""
+    """(max_j |δX_j| / scale_j over the primal slots, max|δμ| / (max|μ| + floor), and the
+    value of the latter at which μ is at its round-off floor); the second and third are 0
+    without a multiplier test (no fluid, cyclic tubes). NumPy in, NumPy out."""
     xp = np if isinstance(dX, np.ndarray) else jnp
     e = xp.max(xp.abs(dX) * (1.0 / np.asarray(lay.scale) if xp is np
                              else jnp.asarray(1.0 / lay.scale)))
     if lay.mu_floor is None:
-        return e, xp.zeros_like(e)
+        return e, xp.zeros_like(e), xp.zeros_like(e)
     free = ~lay.fixed[:, 7]
     mu = xp.where(free, X[:, 7], 0.0)
     dmu = xp.where(free, dX[:, 7], 0.0)
     floor = float(lay.mu_floor) if xp is np else lay.mu_floor
-    m = xp.max(xp.abs(dmu)) / (xp.max(xp.abs(mu)) + floor)
-    return e, m
+    level = xp.max(xp.abs(mu)) + floor
+    m = xp.max(xp.abs(dmu)) / level
+    noise = MU_RTOL_FLOOR
+    if lay.mu_noise is not None:
+        noise = xp.maximum(noise, MU_NOISE * lay.mu_noise / level)
+    return e, m, noise
 
 
 def _err_of(lay, dX, X, tol, m_prev):
-    """Sizes of the update ``dX`` at iterate ``X``: (error, primal part, multipliers' part).
+    """Sizes of the update ``dX`` at iterate ``X``: (error, primal part, multipliers' part,
+    whether the multipliers are at their round-off floor).
 
     The primal part is max |δX_j| / scale_j; the multipliers' part m = max|δμ| / (max|μ| +
     floor) (pass it back as ``m_prev`` at the next iteration). The error is the primal part,
     and with fluid at least m / MU_RTOL × tol, so that ``error ≤ tol`` means both tests;
-    when m has stagnated (≥ MU_STAGNATION × ``m_prev``) below MU_RTOL_FLOOR it is at the
-    round-off floor of the solve and only the primal test applies. Non-finite → inf."""
+    when m has stagnated (≥ MU_STAGNATION × ``m_prev``) below its round-off floor
+    (MU_RTOL_FLOOR, or MU_NOISE × ``lay.mu_noise`` in Pa) only the primal test applies.
+    Non-finite → inf."""
     xp = np if isinstance(dX, np.ndarray) else jnp
-    ep, m = _update_size(lay, dX, X)
+    ep, m, noise = _update_size(lay, dX, X)
     e = ep
+    floor = xp.zeros((), bool)
     if lay.mu_floor is not None:
-        floor = (m <= MU_RTOL_FLOOR) & (m >= MU_STAGNATION * m_prev)
+        floor = (m <= noise) & (m >= MU_STAGNATION * m_prev)
         e = xp.maximum(e, xp.where(floor, 0.0, m / MU_RTOL * tol))
     finite = xp.isfinite(e) & xp.isfinite(m)
-    return xp.where(finite, e, xp.inf), xp.where(finite, ep, xp.inf), m
+    return xp.where(finite, e, xp.inf), xp.where(finite, ep, xp.inf), m, m <= noise
 
 
 def newton(F, X0, lay: Layout, cyclic: bool, *, tol: float, max_iter: int, refresh: int = 0):
@@ -131,7 +146,7 @@ def newton(F, X0, lay: Layout, cyclic: bool, *, tol: float, max_iter: int, refre
             R, aux = F(X)
             fac, s = fac0, s0
         dX = _solve(lay, fac, s, R)
-        e, _, m = _err_of(lay, dX, X, tol, m_prev)
+        e, _, m, _ = _err_of(lay, dX, X, tol, m_prev)
         return X - dX, it + 1, e, aux, X, m
 
     init = (X0, 0, jnp.inf, aux0, X0, jnp.asarray(jnp.inf, X0.dtype))
@@ -193,8 +208,8 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
     defaults are :class:`~flexitube.dynamics.implicit.ImplicitMidpoint`'s).
     A slow but steady contraction (θ ≈ 0.2 from far away, as on rings) is then refreshed
     instead of taking 12–15 iterations. Once the primal unknowns have converged the matrix is
-    refreshed only if the multipliers' update still lies above MU_RTOL_FLOOR and shrinks by
-    less than ``rate`` per iteration. After a refresh the contraction is quadratic again
+    refreshed only if the multipliers' update still lies above its round-off floor and shrinks
+    by less than ``rate`` per iteration. After a refresh the contraction is quadratic again
     (full Newton in the worst case).
 
     ``axis_name``: the name of a ``vmap`` axis (an ensemble of systems): the refresh is then
@@ -214,7 +229,7 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
         X, it, e_last, ep_prev, _, _, fac, srow, nj, m_prev, done_prev = c
         R, aux = F(X)
         dX = _solve(lay, fac, srow, R)
-        e, ep, m = _err_of(lay, dX, X, tol, m_prev)
+        e, ep, m, quiet = _err_of(lay, dX, X, tol, m_prev)
         theta = ep / jnp.maximum(ep_prev, 1e-300)
         # chord iterations still needed at this rate (θ < 1; inf when not contracting)
         remaining = jnp.log(tol / jnp.maximum(ep, 1e-300)) / jnp.log(
@@ -222,7 +237,7 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
         slow = (it > 0) & (theta * ep > tol) & ((theta > rate) | (remaining > refresh_cost))
         done = (it > 0) & (theta * ep <= tol)  # the next primal update is below tol
         # μ lags the primal unknowns by one iteration: judge its rate only after that
-        slow_mu = done & done_prev & (m > MU_RTOL_FLOOR) & (m > rate * m_prev)
+        slow_mu = done & done_prev & ~quiet & (m > rate * m_prev)
         stale = ((it == 0) & (nj == 0) & ~cache.valid) | (e == jnp.inf) | slow | slow_mu
         if axis_name is not None:
             # members that have converged (still iterated by the batched loop, their updates
@@ -233,7 +248,7 @@ def chord_newton(F, X0, lay: Layout, cyclic: bool, cache: NewtonCache, *, tol: f
         def refresh(_):
             fac2, s2 = _factor(F, X, lay, cyclic)
             dX2 = _solve(lay, fac2, s2, R)
-            e2, ep2, m2 = _err_of(lay, dX2, X, tol, m_prev)
+            e2, ep2, m2, _ = _err_of(lay, dX2, X, tol, m_prev)
             return fac2, s2, dX2, e2, ep2, nj + 1, m2
 
         def keep(_):
