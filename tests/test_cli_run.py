@@ -367,3 +367,37 @@ def test_a_run_too_large_for_the_memory_is_refused_before_any_work(tmp_path, mon
     assert run(["run", str(big), "-o", str(tmp_path / "big"), "-q"]) == 2
     _one_line_error(capsys, "discretisation.elements: a run of 100000 elements needs about")
     assert built == []
+
+
+def test_a_run_into_a_log_file_reports_its_progress_in_lines(case_file, tmp_path,
+                                                             fake_engine, capsys):
+    # pytest's captured stderr is not a terminal, like nohup or CI: a live bar would print
+    # nothing until the end, so the run writes a line per tenth of the simulated time
+    assert run(["run", str(case_file), "-o", str(tmp_path / "log")]) == 0
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if " %)" in ln]
+    assert lines[-1].strip().startswith("t = 2 / 2 s (100 %)"), lines
+    percents = [int(ln.split("(")[1].split(" %")[0]) for ln in lines]
+    # 101 saved states in chunks of 10: every tenth is met by a chunk
+    assert percents == sorted(percents) and len(percents) >= 9, lines
+    assert all("elapsed" in ln for ln in lines)
+
+
+def test_the_python_simulate_reports_progress_by_default(case_file, tmp_path, fake_engine,
+                                                         capsys):
+    import flexitube
+
+    ds = flexitube.simulate(case_file, out=tmp_path / "py")
+    err = capsys.readouterr().err
+    assert "setting up" in err and "(100 %)" in err and "completed" in err, err
+    assert ds.attrs["status"] == "completed"
+    flexitube.simulate(case_file, out=tmp_path / "py2", progress=False)
+    assert capsys.readouterr().err == ""
+
+
+def test_the_demo_says_what_it_draws(tmp_path, fake_engine, capsys):
+    assert run(["demo", "--out", str(tmp_path / "d"), "--elements", "8",
+                "--duration", "1.0"]) == 0
+    captured = capsys.readouterr()
+    for what in ("snapshots figure", "tip-motion figure", "animation", "HTML viewer"):
+        assert f"drawing the {what} …" in captured.err, captured.err
+    assert "animation.gif (" in captured.out  # with the time it took

@@ -300,14 +300,32 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
                      vtk=None if vtk is None else vtk.pvd)
 
 
-def simulate(case, out=None, *, progress: Callable[[float, float], None] | None = None):
+def simulate(case, out=None, *,
+             progress: bool | Callable[[float, float], None] | None = True):
     """Run a case (a :class:`Case`, a TOML path or a dict) and return its results Dataset.
 
     Writes the results directory like ``flexitube run`` (``out`` or the case's default) and
     returns :func:`flexitube.io.load` of it: an ``xarray.Dataset`` with SI variables
     (position in m, time in s, …) and the run summary in ``ds.attrs["summary"]``.
+
+    ``progress=True`` (default) reports on standard error like ``flexitube run``: set-up,
+    the compile of the time loop as its own timed phase, then a live bar of the simulated
+    time in a terminal or notebook, plain lines elsewhere
+    (:class:`flexitube.progress.RunProgress`); ``False``/``None``: silent; a callable is
+    called as ``progress(t, t_end)`` (s) after every saved chunk.
     """
     from flexitube.io.netcdf import load
 
-    result = run_case(case, out, progress=progress)
+    if progress is True:
+        from flexitube.progress import RunProgress
+
+        case = as_case(case)
+        with RunProgress(case.name) as reporter:
+            reporter.message(f"simulating {case.name}: setting up …")
+            result = run_case(case, out, progress=reporter.update,
+                              on_compile=reporter.compile)
+        reporter.message(f"{result.status}: {result.results} "
+                         f"({result.saved_states} states, {result.wall_time:.1f} s)")
+    else:
+        result = run_case(case, out, progress=progress or None)
     return load(result.results)

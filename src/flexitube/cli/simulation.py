@@ -53,30 +53,6 @@ def _console(stderr: bool = True):
     return Console(stderr=stderr, highlight=False)
 
 
-def _progress(console, name: str, t_end: float):
-    from rich.progress import (
-        BarColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    progress = Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        TextColumn("t = {task.completed:.4g} / {task.total:.4g} s"),
-        TextColumn("elapsed"),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
-        console=console,
-        transient=False,
-    )
-    task = progress.add_task(name, total=t_end)
-    return progress, task
-
-
 class _sigterm_interrupts:
     """While active, SIGTERM (a job scheduler's or ``kill``'s stop) raises
     :class:`~flexitube.errors.Terminated` in the main thread like Ctrl-C raises
@@ -116,29 +92,16 @@ def execute(case, out: Path | None, *, quiet: bool = False, engine=None):
         typer.echo(f"warning: {warning}", err=True)
     if engine is None:
         enable_compilation_cache()
+    from flexitube.progress import RunProgress
+
     console = _console()
-    state = {"progress": None}
-
-    def progress(t: float, t_end: float) -> None:
-        if state["progress"] is None:  # start the bar at the first chunk (after compilation)
-            p, task = _progress(console, case.name, t_end)
-            p.start()
-            state["progress"], state["task"] = p, task
-        state["progress"].update(state["task"], completed=min(t, t_end))
-
-    def on_compile(phase: str, seconds: float | None, cached: bool) -> None:
-        if phase == "start":
-            console.print("  compiling the time loop (once per tube structure) …")
-        else:
-            how = "loaded from the compilation cache" if cached else "compiled"
-            console.print(f"  {how} in {seconds:.1f} s; running")
-
+    reporter = RunProgress(case.name, console=console)
     if not quiet:
-        console.print(f"[bold]flexitube run[/bold] {case.name}: setting up …")
+        reporter.message(f"[bold]flexitube run[/bold] {case.name}: setting up …")
     try:
         with _sigterm_interrupts():
-            result = run_case(case, out, progress=None if quiet else progress, engine=engine,
-                              on_compile=None if quiet else on_compile)
+            result = run_case(case, out, progress=None if quiet else reporter.update,
+                              engine=engine, on_compile=None if quiet else reporter.compile)
     except KeyboardInterrupt as exc:
         from flexitube.errors import Terminated
 
@@ -147,8 +110,7 @@ def execute(case, out: Path | None, *, quiet: bool = False, engine=None):
         console.print(f"{how}: the results saved so far are in {where}")
         raise typer.Exit(143 if isinstance(exc, Terminated) else 130) from None
     finally:
-        if state["progress"] is not None:
-            state["progress"].stop()
+        reporter.close()
     _report(result, case, quiet)
     return result
 
@@ -359,6 +321,8 @@ def demo(
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
 ) -> None:
     """Run the garden-hose demo: results, a figure, an animation and the HTML viewer."""
+    import time
+
     from flexitube.case.demo import demo_case
     from flexitube.io.netcdf import load
     from flexitube.viz.animate import animate as make_animation
@@ -368,13 +332,20 @@ def demo(
     c = demo_case(elements=elements, duration=duration)
     result = execute(c, out, quiet=quiet)
     ds = load(result.results)
-    written = [
-        save_figure(ds, out / "snapshots.png", "snapshots"),
-        save_figure(ds, out / "tip.png", "tip"),
-        make_animation(ds, out / "animation.gif"),
-        write_viewer(ds, out / "view.html"),
+    products = [
+        ("the snapshots figure", lambda: save_figure(ds, out / "snapshots.png", "snapshots")),
+        ("the tip-motion figure", lambda: save_figure(ds, out / "tip.png", "tip")),
+        ("the animation", lambda: make_animation(ds, out / "animation.gif")),
+        ("the HTML viewer", lambda: write_viewer(ds, out / "view.html")),
     ]
-    for path in written:
-        typer.echo(f"wrote {path}")
+    for what, make in products:
+        # each product takes seconds (the GIF most): say what is being made before, and
+        # how long it took after, so the demo never waits silently
+        if not quiet:
+            typer.echo(f"  drawing {what} …", err=True)
+        start = time.perf_counter()
+        path = make()
+        took = "" if quiet else f" ({time.perf_counter() - start:.1f} s)"
+        typer.echo(f"wrote {path}{took}")
     if result.status != "completed":
         raise typer.Exit(1)
