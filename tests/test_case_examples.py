@@ -56,5 +56,20 @@ def test_committed_case_reference_is_current():
         "regenerates it)")
 
 
-def test_tutorial_script_compiles():
-    compile((ROOT / "examples" / "tutorial.py").read_text(), "tutorial.py", "exec")
+def test_tutorial_script_runs(tmp_path):
+    # the whole tutorial, in its coarse mode (8 elements, 0.2 s): every step a reader runs,
+    # from the case file through the simulation, the results file, the plots, the modes and
+    # the critical speed to the ensemble and the gradient
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "FLEXITUBE_TUTORIAL_FAST": "1",
+           "FLEXITUBE_TUTORIAL_OUT": str(tmp_path / "tutorial"), "MPLBACKEND": "Agg"}
+    done = subprocess.run([sys.executable, str(ROOT / "examples" / "tutorial.py")],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    out = done.stdout
+    for needle in ("beta = 0.483", "final tip position", "growth rate", "d(growth)/dU"):
+        assert needle in out, out
+    assert (tmp_path / "tutorial" / "results.nc").stat().st_size > 0
