@@ -41,6 +41,8 @@ def generate_references() -> None:
         "| attribute | meaning |\n|---|---|\n"
         "| `case_toml` | the case file as written |\n"
         "| `case_resolved` | the case with every default filled in (TOML) |\n"
+        "| `case_overrides` | the `--set KEY=VALUE` overrides applied to the file, one per "
+        "line (empty: none) |\n"
         "| `flexitube_version`, `source` | the version that wrote the file |\n"
         "| `status` | `running` while the run writes, then `completed`, `interrupted` or "
         "`failed` (with `error`) |\n"

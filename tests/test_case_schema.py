@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,6 +14,8 @@ from flexitube.case import Case
 from flexitube.case.schema import SECTIONS
 from flexitube.errors import ParameterError
 from flexitube.model import ConstantArea, CustomArea, ExponentialArea, StrainArea
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def error(data) -> str:
@@ -339,3 +342,26 @@ def test_resolved_case_is_a_valid_case(data):
     again = Case.from_dict(tomllib.loads(case.to_toml()))
     assert again == case
     assert again.with_value("run.duration", 2.0).run.duration == 2.0
+
+
+def test_overrides_are_validated_like_the_file_and_recorded():
+    from flexitube.case.case import parse_override
+
+    case = Case.from_toml(ROOT / "examples" / "garden_hose_flutter.toml")
+    new = case.with_overrides(["fluid.speed=7", "boundary.end=free", "run.duration=3",
+                               "loads.gravity=[0, 0, -9.81]"])
+    assert (new.fluid.speed, new.run.duration, new.loads.gravity) == (7.0, 3.0, (0, 0, -9.81))
+    assert new.overrides == ("fluid.speed=7", 'boundary.end="free"', "run.duration=3",
+                             "loads.gravity=[0, 0, -9.81]")
+    assert new.text == case.text and new.path == case.path  # the file as written, kept
+    # the same checks and messages as a case file
+    for item, message in (
+            ("fluid.sped=3", "fluid.sped: unknown case key; did you mean 'speed'?"),
+            ("tube.inner_radius=0.02", "tube.inner_radius: must be < tube.outer_radius"),
+            ("fluidspeed", "--set: must be KEY=VALUE"),
+            ("fluid.speed=", "--set: must be KEY=VALUE"),
+            ("fluid.speed=1 2", "fluid.speed: --set value is not a TOML value")):
+        with pytest.raises(ParameterError) as err:
+            case.with_overrides([item])
+        assert str(err.value).startswith(message), str(err.value)
+    assert parse_override(" tube.length = 2.5 ") == ("tube.length", 2.5)

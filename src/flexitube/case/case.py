@@ -215,6 +215,25 @@ def _plain(obj):
 
 
 _INDEXED = re.compile(r"^(.*)\[(\d+)\]$")
+_KEY = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(\[\d+\])?(\.[A-Za-z_][A-Za-z0-9_]*(\[\d+\])?)*$")
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``"fluid.speed=7"`` → ``("fluid.speed", 7)``: a dotted case key and a TOML value (a
+    bare word that is not TOML is a string); ParameterError ``--set`` on anything else."""
+    key, sep, raw = str(text).partition("=")
+    key, raw = key.strip(), raw.strip()
+    if not sep or not _KEY.match(key) or not raw:
+        raise ParameterError("--set", "must be KEY=VALUE with a dotted case key, e.g. "
+                             "fluid.speed=7 or loads.gravity=[0, 0, -9.81]", text)
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_.:/\-]*", raw):
+            raise ParameterError(key, "--set value is not a TOML value (quote strings: "
+                                 "key=\"text\")", raw) from None
+        value = raw
+    return key, value
 
 
 # ---------------------------------------------------------------------------------------------
@@ -237,6 +256,7 @@ class Case(CaseModel):
     _text: str | None = PrivateAttr(None)
     _path: Path | None = PrivateAttr(None)
     _allow_code_outside: bool = PrivateAttr(False)
+    _overrides: tuple[str, ...] = PrivateAttr(())
 
     # -- construction ---------------------------------------------------------------------------
 
@@ -369,6 +389,32 @@ class Case(CaseModel):
         new = type(self).from_dict(data, path=self._path,
                                    allow_code_outside=self._allow_code_outside)
         return new
+
+    def with_overrides(self, overrides) -> Case:
+        """The case with ``KEY=VALUE`` overrides applied in order (``--set`` of the command
+        line), each validated exactly as the file is (one-line ParameterError naming the key,
+        with the closest key for a misspelt one).
+
+        VALUE is read as a TOML value (``7``, ``1e-3``, ``"free"``, ``[0, 0, -9.81]``,
+        ``true``); a bare word that is not TOML is taken as a string (``boundary.end=free``).
+        The new case keeps the file's text (:attr:`text`) and records the overrides in
+        :attr:`overrides` (the results file and ``resolved.toml`` carry them)."""
+        case = self
+        applied = list(self._overrides)
+        for item in overrides:
+            key, value = parse_override(item)
+            case = case.with_value(key, value)
+            applied.append(f"{key}={_toml_value(value)}")
+        if case is self:
+            return self
+        case._text = self._text
+        case._overrides = tuple(applied)
+        return case
+
+    @property
+    def overrides(self) -> tuple[str, ...]:
+        """The ``KEY=VALUE`` overrides applied to the file by :meth:`with_overrides`."""
+        return self._overrides
 
     def numeric(self, key: str) -> float:
         """Value of a numeric key (ParameterError if it is not a single number)."""

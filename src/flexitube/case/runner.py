@@ -200,6 +200,17 @@ def available_memory() -> float | None:
     return None
 
 
+def resolved_text(case: Case) -> str:
+    """The resolved case (every key) as TOML, headed by the command-line overrides applied
+    to the file, if any, as comments (``resolved.toml`` of a results directory)."""
+    head = ""
+    if case.overrides:
+        source = case.path.name if case.path is not None else "the case"
+        head = (f"# {source} with the overrides\n"
+                + "".join(f"#   --set {item}\n" for item in case.overrides) + "\n")
+    return head + case.to_toml()
+
+
 def check_memory(case: Case) -> None:
     """Refuse (one line, discretisation.elements) a run whose estimated peak memory
     (:data:`MEMORY_BASE` + :data:`MEMORY_PER_ELEMENT` × N) exceeds what is available."""
@@ -238,11 +249,12 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
     if engine is None:
         check_memory(case)
     (directory / "case.toml").write_text(case.text, encoding="utf-8")
-    (directory / "resolved.toml").write_text(case.to_toml(), encoding="utf-8")
+    (directory / "resolved.toml").write_text(resolved_text(case), encoding="utf-8")
     if engine is None:
         engine = default_engine(case)
     start = _time.perf_counter()
-    attrs = {**case_attributes(case), **engine.attrs}
+    attrs = {**case_attributes(case), **engine.attrs,
+             "case_overrides": "\n".join(case.overrides)}
     path = directory / RESULTS_FILE
     writer = ResultsWriter(path, static=engine.static, attrs=attrs, fields=case.output.fields)
     vtk = None
