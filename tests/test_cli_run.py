@@ -173,7 +173,7 @@ def test_check_compares_the_flow_with_the_classical_critical_speed(tmp_path, cap
 
 
 def test_results_commands(case_file, tmp_path, fake_engine, capsys):
-    out = tmp_path / "r"
+    out = tmp_path / "r s"  # a space in the path: the hints and links quote it
     assert run(["run", str(case_file), "-o", str(out), "-q"]) == 0
     for what in ("tip", "energy", "spacetime", "snapshots"):
         assert run(["plot", str(out), "--what", what]) == 0
@@ -181,8 +181,12 @@ def test_results_commands(case_file, tmp_path, fake_engine, capsys):
     assert run(["plot", str(out / "results.nc"), "-w", "tip", "-o", str(tmp_path / "t.svg")]) == 0
     assert run(["animate", str(out), "--frames", "5"]) == 0
     assert (out / "animation.gif").exists()
+    capsys.readouterr()
     assert run(["view", str(out)]) == 0
     assert (out / "view.html").exists()
+    link = capsys.readouterr().out.splitlines()[-1]
+    assert link == "open it in a browser: " + (out / "view.html").resolve().as_uri()
+    assert "r%20s/view.html" in link
     assert run(["vtk", str(out)]) == 0
     assert (out / "tube.pvd").exists()
     capsys.readouterr()

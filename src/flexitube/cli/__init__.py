@@ -8,8 +8,11 @@ stderr with exit code 2, never as a traceback.
 from __future__ import annotations
 
 import sys
+from typing import Annotated
 
 import typer
+
+from flexitube.cli._typer import Command, RootGroup
 
 app = typer.Typer(
     name="flexitube",
@@ -17,24 +20,53 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    cls=RootGroup,
 )
+
+
+def version() -> str:
+    """The installed package's version (its metadata; the source tree's when not installed)."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("flexitube")
+    except PackageNotFoundError:
+        from flexitube import __version__
+
+        return __version__
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        typer.echo(f"flexitube {version()}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    show_version: Annotated[
+        bool,
+        typer.Option("--version", is_eager=True, callback=_print_version,
+                     help="Print the version and exit."),
+    ] = False,
+) -> None:
+    """Dynamics and stability of flexible tubes conveying fluid."""
 
 
 def _register() -> None:
     from flexitube.cli import dispersion, stability
 
-    stability.app.command("dispersion")(dispersion.dispersion)
+    stability.app.command("dispersion", cls=Command)(dispersion.dispersion)
     app.add_typer(stability.app, name="stability")
 
-    from flexitube.cli import waves  # exact travelling waves (issue 4)
+    from flexitube.cli import results, simulation, waves
 
-    app.command()(waves.waves)
-
-    from flexitube.cli import results, simulation  # case files and results (issue 5)
-
+    # listed in flexitube --help in the order of _typer.ORDER
     for command in (simulation.run, simulation.modes, simulation.critical, simulation.check,
-                    simulation.demo, results.plot, results.animate, results.view, results.vtk):
-        app.command()(command)
+                    simulation.demo, results.plot, results.animate, results.view, results.vtk,
+                    waves.waves):
+        app.command(cls=Command)(command)
 
 
 _register()

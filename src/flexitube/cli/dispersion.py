@@ -14,6 +14,7 @@ import math
 import numpy as np
 import typer
 
+from flexitube.cli.stability import _INT, _number
 from flexitube.errors import ParameterError, check_range
 from flexitube.io.paths import writable_file
 
@@ -32,24 +33,25 @@ def _num(name, text, lo=None, hi=None, **kw) -> float:
 
 
 def dispersion(
-    beta: str = typer.Option("0.5", "--beta", help="mass ratio β = M/(M+m) in (0, 1)"),
-    u: str = typer.Option("1", "--u", help="flow speed u ≥ 0"),
-    model: str = typer.Option("geometric", "--model", help="geometric | classical"),
-    shear: str = typer.Option("3600", "--shear", help="shear group k'GA L²/EI > 0"),
-    axial: str = typer.Option("21600", "--axial", help="axial group EA L²/EI > 0"),
-    rotary_inertia: str = typer.Option("2.4e-5", "--rotary-inertia",
-                                       help="rotary inertia j = I/((m+M)L²) ≥ 0"),
-    a_stretch: str = typer.Option("0", "--a-stretch", help="cross-section coefficient a_Γ"),
-    a_curvature: str = typer.Option("0", "--a-curvature",
-                                    help="cross-section coefficient a_κ/L²"),
-    pressure: str = typer.Option("0", "--pressure", help="base pressure Π = p A L²/EI"),
-    tension: str = typer.Option("0", "--tension", help="wall tension Γ = T L²/EI"),
-    block: str = typer.Option("transverse", "--block", help=" | ".join(_BLOCKS)),
-    k_min: str = typer.Option("0.01", "--k-min", help="smallest wavenumber k L > 0"),
-    k_max: str = typer.Option("100", "--k-max", help="largest wavenumber k L > k-min"),
-    points: str = typer.Option("200", "--points", help="number of wavenumbers in [2, 10000]"),
-    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
-    plot: str = typer.Option(None, "--plot", help="write a PNG figure to this file"),
+    beta: str = _number("0.5", "--beta", "Mass ratio β = M/(M+m) in (0, 1)."),
+    u: str = _number("1", "--u", "Flow speed u ≥ 0."),
+    model: str = typer.Option("geometric", "--model", help="Model: geometric or classical."),
+    shear: str = _number("3600", "--shear", "Shear group k'GA L²/EI > 0."),
+    axial: str = _number("21600", "--axial", "Axial group EA L²/EI > 0."),
+    rotary_inertia: str = _number("2.4e-5", "--rotary-inertia",
+                                  "Rotary inertia j = I/((m+M)L²) ≥ 0."),
+    a_stretch: str = _number("0", "--a-stretch", "Cross-section coefficient a_Γ."),
+    a_curvature: str = _number("0", "--a-curvature", "Cross-section coefficient a_κ/L²."),
+    pressure: str = _number("0", "--pressure", "Base pressure Π = p A L²/EI."),
+    tension: str = _number("0", "--tension", "Wall tension Γ = T L²/EI."),
+    block: str = typer.Option("transverse", "--block",
+                              help="Perturbation block: " + ", ".join(_BLOCKS) + "."),
+    k_min: str = _number("0.01", "--k-min", "Smallest wavenumber k L > 0."),
+    k_max: str = _number("100", "--k-max", "Largest wavenumber k L > k-min."),
+    points: str = _number("200", "--points", "Number of wavenumbers in [2, 10000].", _INT),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    plot: str = typer.Option(None, "--plot", metavar="<path>",
+                             help="Write a PNG figure to this file."),
 ):
     """Branches ω(k), unstable band, maximal growth, phase/group and characteristic speeds."""
     from flexitube.stability import dispersion as D

@@ -31,7 +31,7 @@ def _echo_written(path: Path) -> None:
 def plot(
     results: Annotated[Path, typer.Argument(help=RESULTS_HELP)],
     what: Annotated[
-        str, typer.Option("--what", "-w", help="tip | energy | spacetime | snapshots")
+        str, typer.Option("--what", "-w", help="What to plot: tip, energy, spacetime or snapshots.")
     ] = "tip",
     out: Annotated[
         Path | None,
@@ -60,7 +60,8 @@ def animate(
         typer.Option(
             "--out",
             "-o",
-            help=".gif or .mp4 (MP4 needs imageio-ffmpeg); default RESULTS/animation.gif.",
+            help=("Animation file, .gif or .mp4 (MP4 needs imageio-ffmpeg); "
+                  "default RESULTS/animation.gif."),
         ),
     ] = None,
     fps: Annotated[int, typer.Option(min=1, max=120, help="Frames per second.")] = 25,
@@ -94,7 +95,7 @@ def view(
     ds = drawable(load(results))
     path = write_viewer(ds, target, max_frames=frames)
     _echo_written(path)
-    typer.echo(f"open it in a browser: file://{path.resolve()}")
+    typer.echo(f"open it in a browser: {path.resolve().as_uri()}")  # spaces etc. %-quoted
 
 
 def vtk(

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+import shlex
 from pathlib import Path
 from typing import Annotated
 
@@ -134,7 +135,9 @@ def execute(case, out: Path | None, *, quiet: bool = False, engine=None):
             console.print(f"  {how} in {seconds:.1f} s; running")
 
     if not quiet:
-        console.print(f"[bold]flexitube run[/bold] {case.name}: setting up …")
+        from rich.markup import escape
+
+        console.print(f"[bold]flexitube run[/bold] {escape(case.name)}: setting up …")
     try:
         with _sigterm_interrupts():
             result = run_case(case, out, progress=None if quiet else progress, engine=engine,
@@ -159,22 +162,28 @@ def _report(result, case, quiet: bool) -> None:
         typer.echo(summary)
         return
     from rich.table import Table
+    from rich.text import Text
 
     table = Table(show_header=False, box=None, pad_edge=False)
     table.add_column(style="bold")
     table.add_column(overflow="fold")  # long paths are folded, never cut
-    table.add_row("case", case.title or case.name)
+    # Text, not markup: a title or path with brackets is printed as it is
+    table.add_row("case", Text(case.title or case.name))
     table.add_row("status", result.status)
-    table.add_row("summary", summary)
+    table.add_row("summary", Text(summary))
     table.add_row("saved", f"{result.saved_states} states, wall time {result.wall_time:.1f} s")
-    table.add_row("results", str(result.results))
+    table.add_row("results", Text(str(result.results)))
     if result.vtk is not None:
-        table.add_row("ParaView", str(result.vtk))
-    table.add_row(
-        "next",
-        f"flexitube plot {result.directory} --what snapshots  |  flexitube view {result.directory}",
-    )
+        table.add_row("ParaView", Text(str(result.vtk)))
+    table.add_row("next", Text("\n".join(next_commands(result.directory))))
     _console(stderr=False).print(table)
+
+
+def next_commands(directory: Path) -> list[str]:
+    """The commands suggested after a run, one per line, ready to paste into a shell (the
+    directory quoted when it needs to be)."""
+    d = shlex.quote(str(directory))
+    return [f"flexitube plot {d} --what snapshots", f"flexitube view {d}"]
 
 
 def run(
@@ -184,6 +193,7 @@ def run(
         typer.Option(
             "--out",
             "-o",
+            metavar="<path>",
             help="Results directory (default: output.directory or results/<case name>).",
         ),
     ] = None,
@@ -206,7 +216,8 @@ def run(
 
 
 def check(
-    case: Annotated[Path, typer.Argument(help=CASE_HELP)],
+    # path_type=str: the file name as typed, echoed verbatim (a Path would normalise it)
+    case: Annotated[Path, typer.Argument(help=CASE_HELP, path_type=str)],
     resolved: Annotated[
         bool, typer.Option("--resolved", help="Print the case with every default filled in.")
     ] = False,
@@ -219,7 +230,7 @@ def check(
     run it)."""
     from flexitube.case import Case
 
-    c = Case.from_toml(case, allow_code_outside=allow_code_outside)
+    c = Case.from_toml(Path(case), allow_code_outside=allow_code_outside)
     code = c.custom_code()
     if resolved:
         typer.echo(c.to_toml(), nl=False)

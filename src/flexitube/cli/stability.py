@@ -25,11 +25,12 @@ import math
 
 import typer
 
+from flexitube.cli._typer import Command, Group
 from flexitube.errors import ParameterError
 from flexitube.io.paths import writable_file
 
 app = typer.Typer(help="Linear stability: critical flow speeds, neutral curves, dispersion.",
-                  no_args_is_help=True)
+                  no_args_is_help=True, cls=Group)
 
 _BCS = ("clamped-free", "pinned-pinned", "clamped-clamped", "clamped-pinned")
 
@@ -120,23 +121,33 @@ def _geometric_factory(opts: dict):
 #: ``--model`` value → factory(options) -> spectrum(u) (see module doc).
 MODELS = {"classical": _classical_factory, "geometric": _geometric_factory}
 
+#: help type of the numeric options: they are parsed here (:func:`_num`, :func:`_int`), as text,
+#: so that a bad value is reported with the option's allowed range
+_FLOAT, _INT = "<float>", "<int>"
+
+
+def _number(default: str | None, flag: str, help: str, metavar: str = _FLOAT):
+    return typer.Option(default, flag, metavar=metavar, help=help)
+
+
 _OPT = {
-    "bc": typer.Option("clamped-free", "--bc", help="boundary conditions: " + ", ".join(_BCS)),
-    "beta": typer.Option("0.2", "--beta", help="mass ratio β = M/(M+m) in [0, 1]"),
-    "gamma": typer.Option("0", "--gamma", help="gravity γ (> 0 hanging, < 0 standing)"),
-    "alpha": typer.Option("0", "--alpha", help="Kelvin–Voigt damping α ≥ 0"),
-    "sigma": typer.Option("0", "--sigma", help="external viscous damping σ ≥ 0"),
-    "foundation": typer.Option("0", "--foundation", help="Winkler foundation k ≥ 0"),
-    "end_mass": typer.Option("0", "--end-mass", help="free-end point mass μ_e ≥ 0"),
-    "end_spring": typer.Option("0", "--end-spring", help="free-end spring k_e ≥ 0"),
-    "tension": typer.Option("0", "--tension", help="imposed tension Γ"),
-    "pressure": typer.Option("0", "--pressure", help="pressurisation Π"),
-    "resolution": typer.Option(None, "--resolution",
-                               help="Chebyshev degree in [12, 200] (default: automatic)"),
+    "bc": typer.Option("clamped-free", "--bc",
+                       help="Boundary conditions: " + ", ".join(_BCS) + "."),
+    "beta": _number("0.2", "--beta", "Mass ratio β = M/(M+m) in [0, 1]."),
+    "gamma": _number("0", "--gamma", "Gravity γ (> 0 hanging, < 0 standing)."),
+    "alpha": _number("0", "--alpha", "Kelvin–Voigt damping α ≥ 0."),
+    "sigma": _number("0", "--sigma", "External viscous damping σ ≥ 0."),
+    "foundation": _number("0", "--foundation", "Winkler foundation k ≥ 0."),
+    "end_mass": _number("0", "--end-mass", "Free-end point mass μ_e ≥ 0."),
+    "end_spring": _number("0", "--end-spring", "Free-end spring k_e ≥ 0."),
+    "tension": _number("0", "--tension", "Imposed tension Γ."),
+    "pressure": _number("0", "--pressure", "Pressurisation Π."),
+    "resolution": _number(None, "--resolution",
+                          "Chebyshev degree in [12, 200] (default: automatic).", _INT),
 }
 
 
-@app.command()
+@app.command(cls=Command)
 def critical(
     bc: str = _OPT["bc"],
     beta: str = _OPT["beta"],
@@ -148,10 +159,10 @@ def critical(
     end_spring: str = _OPT["end_spring"],
     tension: str = _OPT["tension"],
     pressure: str = _OPT["pressure"],
-    u_max: str = typer.Option("20", "--u-max", help="largest flow speed scanned, > 0"),
-    model: str = typer.Option("classical", "--model", help="classical | geometric"),
+    u_max: str = _number("20", "--u-max", "Largest flow speed scanned, > 0."),
+    model: str = typer.Option("classical", "--model", help="Model: classical or geometric."),
     resolution: str = _OPT["resolution"],
-    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
 ):
     """Critical flow speed, kind and frequency, and every stability window up to --u-max."""
     opts = _physics(bc, beta, gamma, alpha, sigma, foundation, end_mass, end_spring, tension,
@@ -194,12 +205,12 @@ def critical(
         print(f"  no restabilisation up to u_max = {opts['u_max']:g}")
 
 
-@app.command()
+@app.command(cls=Command)
 def curve(
     bc: str = _OPT["bc"],
-    beta_min: str = typer.Option("0", "--beta-min", help="smallest β, in [0, 1)"),
-    beta_max: str = typer.Option("0.95", "--beta-max", help="largest β, in (beta-min, 1]"),
-    points: str = typer.Option("191", "--points", help="number of β values, in [2, 10000]"),
+    beta_min: str = _number("0", "--beta-min", "Smallest β, in [0, 1)."),
+    beta_max: str = _number("0.95", "--beta-max", "Largest β, in (beta-min, 1]."),
+    points: str = _number("191", "--points", "Number of β values, in [2, 10000].", _INT),
     gamma: str = _OPT["gamma"],
     alpha: str = _OPT["alpha"],
     sigma: str = _OPT["sigma"],
@@ -208,10 +219,11 @@ def curve(
     end_spring: str = _OPT["end_spring"],
     tension: str = _OPT["tension"],
     pressure: str = _OPT["pressure"],
-    u_max: str = typer.Option("22", "--u-max", help="top of the u range, > 0"),
+    u_max: str = _number("22", "--u-max", "Top of the u range, > 0."),
     resolution: str = _OPT["resolution"],
-    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
-    plot: str = typer.Option(None, "--plot", help="write the u_cr(β) figure to FILE.png"),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    plot: str = typer.Option(None, "--plot", metavar="<path>",
+                             help="Write the u_cr(β) figure to this PNG file."),
 ):
     """Neutral curve u_cr(β) by continuation: all branches, folds, envelope and windows."""
     opts = _physics(bc, "0", gamma, alpha, sigma, foundation, end_mass, end_spring, tension,

@@ -42,49 +42,51 @@ def _opt_name(name: str) -> str:
 
 def waves(
     family: Annotated[
-        str, typer.Argument(help="a|elastica, b|quadrature, c|general, d|ring, helix")
+        str, typer.Argument(help="Family: a|elastica, b|quadrature, c|general, d|ring or helix.")
     ],
-    speed: Annotated[float, typer.Option(help="wave speed c relative to the material, m/s")] = 0.0,
+    speed: Annotated[float, typer.Option(help="Wave speed c relative to the material, m/s.")] = 0.0,
     amplitude: Annotated[
-        float, typer.Option(help="max tangent angle theta_max, rad (a, b, c)")
+        float, typer.Option(help="Largest tangent angle theta_max, rad (a, b, c).")
     ] = 1.0,
     wavelength: Annotated[
         float | None,
-        typer.Option(help="xi-period (reference arc length of one wave), m (a, b, c; default 0.5)"),
+        typer.Option(help="Period in xi (reference arc length of one wave), m "
+                          "(a, b, c; default 0.5)."),
     ] = None,
     load: Annotated[
-        float | None, typer.Option(help="compressive load P, N (instead of wavelength)")
+        float | None, typer.Option(help="Compressive load P, N (instead of wavelength).")
     ] = None,
     flow_speed: Annotated[
-        float, typer.Option(help="fluid speed relative to the wall u0, m/s")
+        float, typer.Option(help="Fluid speed relative to the wall u0, m/s.")
     ] = 0.0,
     pressure: Annotated[
         float | None,
-        typer.Option(help="gauge pressure p0 at the reference section, Pa (default 0)"),
+        typer.Option(help="Gauge pressure p0 at the reference section, Pa (default 0)."),
     ] = None,
-    length: Annotated[float, typer.Option(help="ring: reference length L, m (d)")] = 1.0,
+    length: Annotated[float, typer.Option(help="Ring: reference length L, m (d).")] = 1.0,
     volume: Annotated[
-        float | None, typer.Option(help="ring: enclosed fluid volume, m^3 (d)")
+        float | None, typer.Option(help="Ring: enclosed fluid volume, m^3 (d).")
     ] = None,
-    curvature: Annotated[float, typer.Option(help="helix: body curvature Omega_3, 1/m")] = 5.0,
-    twist: Annotated[float, typer.Option(help="helix: body twist Omega_1, 1/m")] = 2.0,
+    curvature: Annotated[float, typer.Option(help="Helix: body curvature Omega_3, 1/m.")] = 5.0,
+    twist: Annotated[float, typer.Option(help="Helix: body twist Omega_1, 1/m.")] = 2.0,
     a_stretch: Annotated[
-        float, typer.Option(help="area law coefficient a_Gamma (dimensionless)")
+        float, typer.Option(help="Area law coefficient a_Gamma (dimensionless).")
     ] = 0.0,
-    a_curvature: Annotated[float, typer.Option(help="area law coefficient a_kappa, m^2")] = 0.0,
-    area_law: Annotated[str, typer.Option(help="strain | exponential | constant")] = "strain",
-    inner_radius: Annotated[float, typer.Option(help="tube inner radius, m")] = 8e-3,
-    outer_radius: Annotated[float, typer.Option(help="tube outer radius, m")] = 11e-3,
-    youngs_modulus: Annotated[float, typer.Option(help="Young's modulus, Pa")] = 3e6,
-    wall_density: Annotated[float, typer.Option(help="wall density, kg/m^3")] = 1200.0,
-    fluid_density: Annotated[float, typer.Option(help="fluid density, kg/m^3")] = 1000.0,
-    samples: Annotated[int, typer.Option(help="number of samples along xi")] = 257,
-    periods: Annotated[float, typer.Option(help="number of periods sampled")] = 1.0,
-    json_output: Annotated[bool, typer.Option("--json", help="print a JSON summary")] = False,
+    a_curvature: Annotated[float, typer.Option(help="Area law coefficient a_kappa, m^2.")] = 0.0,
+    area_law: Annotated[
+        str, typer.Option(help="Area law: strain, exponential or constant.")] = "strain",
+    inner_radius: Annotated[float, typer.Option(help="Tube inner radius, m.")] = 8e-3,
+    outer_radius: Annotated[float, typer.Option(help="Tube outer radius, m.")] = 11e-3,
+    youngs_modulus: Annotated[float, typer.Option(help="Young's modulus, Pa.")] = 3e6,
+    wall_density: Annotated[float, typer.Option(help="Wall density, kg/m^3.")] = 1200.0,
+    fluid_density: Annotated[float, typer.Option(help="Fluid density, kg/m^3.")] = 1000.0,
+    samples: Annotated[int, typer.Option(help="Number of samples along xi.")] = 257,
+    periods: Annotated[float, typer.Option(help="Number of periods sampled.")] = 1.0,
+    json_output: Annotated[bool, typer.Option("--json", help="Print a JSON summary.")] = False,
     plot: Annotated[
-        Path | None, typer.Option(help="write shape/curvature/pressure figure (PNG)")
+        Path | None, typer.Option(help="Write the shape, curvature and pressure figure (PNG).")
     ] = None,
-    out: Annotated[Path | None, typer.Option(help="write the profile as netCDF")] = None,
+    out: Annotated[Path | None, typer.Option(help="Write the profile as netCDF.")] = None,
 ) -> None:
     """Compute an exact travelling wave and print, plot or save its profile."""
     from flexitube.waves import (
