@@ -24,7 +24,10 @@ def _write_if_changed(path: Path, text: str) -> None:
 def generate_references() -> None:
     """Write the case-file and results reference pages from the schemas."""
     from flexitube.case.reference import markdown as case_markdown
-    from flexitube.io.schema import DIMENSIONS, markdown_table
+    from flexitube.io.schema import DIMENSIONS, GLOBAL_UNITS, markdown_table
+
+    units = ", ".join(f'`{k}_units = "{u}"`' for k, u in GLOBAL_UNITS.items())
+    units += ', `inflow_units = "m s-1"` or `"m3 s-1"`'
 
     _write_if_changed(DOCS / "reference" / "case-file.md", case_markdown())
     dims = "\n".join(f"| `{k}` | {v} |" for k, v in DIMENSIONS.items())
@@ -49,6 +52,13 @@ def generate_references() -> None:
         "happened (see [Running and results](../user/results.md#the-summary)) |\n"
         "| `tube_length`, `display_radius`, `flow_area0`, `topology`, `boundary_*` | what the "
         "plots and the viewer need |\n"
+        "| `fluid_density`, `inflow`, `inflow_kind` | the fluid, and the prescribed inflow at "
+        "the end of its schedule: a speed (`inflow_kind = \"speed\"`) or a volume flux "
+        "(`\"flux\"`) |\n"
+        "| `time_step_s`, `save_every_steps`, `elements`, `integrator` | the discretisation |\n"
+        "\nUnits: a numeric attribute names its unit in a suffix (`wall_time_s`, "
+        "`summary_frequency_hz`) or has a companion attribute `<name>_units` in UDUNITS "
+        "syntax, as the variables' `units`: " + units + ".\n"
     )
     _write_if_changed(DOCS / "reference" / "results.md", results)
 

@@ -172,3 +172,28 @@ def test_case_attributes_and_load_errors(tmp_path):
     (tmp_path / "junk.nc").write_text("not netcdf")
     with pytest.raises(ParameterError, match="^RESULTS: not a readable netCDF file"):
         load(tmp_path / "junk.nc")
+
+
+@pytest.mark.parametrize("inflow, kind, unit", [({"speed": 3.0}, "speed", "m s-1"),
+                                                ({"flux": 2e-4}, "flux", "m3 s-1")])
+def test_numeric_global_attributes_have_units(tmp_path, inflow, kind, unit):
+    """Every numeric global attribute names its unit: in a suffix or in ``<name>_units``."""
+    from flexitube.io.schema import GLOBAL_UNITS
+
+    case = Case.from_dict({"tube": {"length": 2.0}, "fluid": {"density": 998.0, **inflow}})
+    path = tmp_path / "r.nc"
+    w = ResultsWriter(path, static=fake.static(8),
+                      attrs={**case_attributes(case), "time_step_s": 1e-3})
+    w.append(next(fake.chunks(TIMES, 8, chunk=5)))
+    w.close(wall_time_s=0.5)
+    ds = load(path)
+    assert ds.attrs["inflow_kind"] == kind and ds.attrs["inflow_units"] == unit
+    assert ds.attrs["inflow"] == next(iter(inflow.values()))
+    assert ds.attrs["tube_length"] == 2.0 and ds.attrs["tube_length_units"] == "m"
+    assert ds.attrs["fluid_density"] == 998.0 and ds.attrs["fluid_density_units"] == "kg m-3"
+    assert ds.attrs["flow_area0_units"] == "m2" and ds.attrs["display_radius_units"] == "m"
+    suffixed = ("_s", "_hz", "_m", "_m_s", "_steps", "_states", "_pid")
+    for name, value in ds.attrs.items():
+        if isinstance(value, float | np.floating) and not name.endswith(suffixed):
+            assert name in GLOBAL_UNITS or name == "inflow", name
+            assert f"{name}_units" in ds.attrs, name

@@ -48,7 +48,7 @@ def test_first_integrals_constant(waves):
     for w in waves:
         p = w.profile(n=129)
         var = p.first_integral_variation()
-        assert set(var) == {"mass_flux", "bernoulli", "force", "moment", "energy"}
+        assert set(var) == {"volume_flux", "bernoulli", "force", "moment", "energy"}
         assert max(var.values()) < 1e-10, var
         # the force integral is the load N = (−P, 0) and Bernoulli is p0 + ½ρ(u0 − c)²
         np.testing.assert_allclose(

@@ -44,7 +44,7 @@ def test_first_integrals_and_bernoulli(wave):
     assert np.ptp(p.area) / np.max(p.area) > 0.1
     rho = 1000.0
     np.testing.assert_allclose(p.pressure + 0.5 * rho * p.fluid_speed**2, p.bernoulli, rtol=1e-12)
-    np.testing.assert_allclose(p.volume_density * (p.u - p.speed), p.mass_flux, rtol=1e-12)
+    np.testing.assert_allclose(p.volume_density * (p.u - p.speed), p.volume_flux, rtol=1e-12)
 
 
 def test_constant_area_reduces_to_elastica():

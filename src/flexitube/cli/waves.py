@@ -252,7 +252,7 @@ def _print_summary(s: dict) -> None:
         ("spatial period", s["shift"][0] if s["shift"] else math.nan, "m"),
         ("height", s["height"], "m"),
         ("load N_x", s["load"][0], "N"),
-        ("mass flux m0", s["mass_flux"], "m^3/s"),
+        ("volume flux m0", s["volume_flux"], "m^3/s"),
         ("Bernoulli constant", s["bernoulli"], "Pa"),
         ("curvature range", f"{fmt(s['curvature_min'])} .. {fmt(s['curvature_max'])}", "1/m"),
         ("pressure range", f"{fmt(s['pressure_min'])} .. {fmt(s['pressure_max'])}", "Pa"),

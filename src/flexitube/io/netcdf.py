@@ -12,7 +12,9 @@ Layout: coordinates ``time`` (s), ``node``, ``element``, ``joint`` with the refe
 every variable with ``units``, ``long_name`` and ``description`` from
 :mod:`flexitube.io.schema`. Global attributes: the case file text (``case_toml``), the resolved
 case (``case_resolved``), ``flexitube_version``, ``status`` (running → completed / interrupted /
-failed) and the end-of-run summary.
+failed) and the end-of-run summary; a numeric attribute names its unit in a suffix
+(``wall_time_s``) or has a companion ``<name>_units`` (``tube_length_units = "m"``,
+:data:`flexitube.io.schema.GLOBAL_UNITS`).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flexitube.io.schema import COMPONENTS, COORDINATES, VARIABLES, attributes
+from flexitube.io.schema import COMPONENTS, COORDINATES, VARIABLES, attributes, global_units
 
 log = logging.getLogger(__name__)
 
@@ -120,6 +122,7 @@ class ResultsWriter:
                 "writer_host": socket.gethostname(),
             }
             meta.update({k: v for k, v in (attrs or {}).items() if v is not None})
+            meta.update(global_units(meta))  # tube_length_units = "m", …
             ds.setncatts({k: _attr(v) for k, v in meta.items()})
 
     def _add_static(self, ds, dim: str, coord: str):

@@ -141,9 +141,30 @@ VARIABLES: dict[str, Variable] = {
     ]
 }
 
+#: UDUNITS/CF units of the numeric global attributes whose name does not end in their unit
+#: (``time_step_s``, ``wall_time_s``, ``summary_frequency_hz``, ``summary_amplitude_m`` do):
+#: the results writer gives each one present a companion attribute ``<name>_units``.
+#: ``inflow`` is a speed or a volume flux after ``inflow_kind`` (:func:`global_units`).
+GLOBAL_UNITS = {
+    "tube_length": "m",
+    "display_radius": "m",
+    "flow_area0": "m2",
+    "fluid_density": "kg m-3",
+}
+
+
+def global_units(attrs) -> dict[str, str]:
+    """The ``<name>_units`` attributes of the global attributes ``attrs`` (see
+    :data:`GLOBAL_UNITS`)."""
+    units = {f"{k}_units": u for k, u in GLOBAL_UNITS.items() if k in attrs}
+    if "inflow" in attrs:
+        units["inflow_units"] = "m3 s-1" if attrs.get("inflow_kind") == "flux" else "m s-1"
+    return units
+
+
 _PRETTY = {
     "1": "–", "m s-1": "m/s", "s-1": "1/s", "m-1": "1/m", "m2": "m²", "m3": "m³",
-    "m3 s-1": "m³/s", "kg m s-1": "kg m/s", "kg m2 s-1": "kg m²/s",
+    "m3 s-1": "m³/s", "kg m s-1": "kg m/s", "kg m2 s-1": "kg m²/s", "kg m-3": "kg/m³",
 }
 
 

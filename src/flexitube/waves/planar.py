@@ -308,7 +308,7 @@ def build_profile(
         first_integrals=fi,
         speed=float(k.c),
         wavelength=float(wavelength),
-        mass_flux=float(k.m0),
+        volume_flux=float(k.m0),
         bernoulli=float(k.PB),
         energy_flux=float(np.mean(fi["energy"])),
         shift=np.asarray(shift, float) if math.isfinite(wavelength) else np.full(3, np.nan),

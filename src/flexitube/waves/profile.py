@@ -43,7 +43,7 @@ FIELDS: dict[str, tuple[str, str]] = {
     "force": ("N", "internal force n, body frame (a reaction when inextensible)"),
     "moment": ("N m", "internal couple m, body frame"),
     "tension": ("N", "tangential internal force <n, Gamma>/|Gamma|"),
-    "fi_mass_flux": ("m3/s", "first integral Q (u - c) evaluated from the Lagrangian"),
+    "fi_volume_flux": ("m3/s", "first integral Q (u - c) evaluated from the Lagrangian"),
     "fi_bernoulli": ("Pa", "first integral p + rho |v|^2 / 2 from the Lagrangian"),
     "fi_force": ("N", "first integral N (spatial) from the Lagrangian"),
     "fi_moment": ("N m", "first integral Lambda (m - c^2 I Omega) + R x N from the Lagrangian"),
@@ -53,7 +53,7 @@ FIELDS: dict[str, tuple[str, str]] = {
 SCALARS: dict[str, tuple[str, str]] = {
     "speed": ("m/s", "wave speed c (reference length per time)"),
     "wavelength": ("m", "xi-period (reference arc length of one wave); inf if not periodic"),
-    "mass_flux": ("m3/s", "m0 = Q (u - c)"),
+    "volume_flux": ("m3/s", "volume flux m0 = Q (u - c) (the mass flux is rho m0)"),
     "bernoulli": ("Pa", "P_B = p + rho |v|^2 / 2"),
     "energy_flux": ("W", "energy first integral H"),
 }
@@ -73,11 +73,11 @@ class WaveProfile:
     ``quaternion`` (n,4), ``angle`` (n,) (planar waves; ``None`` for 3D waves), ``Omega``,
     ``Gamma``, ``force``, ``moment`` (n,3) body frame, ``curvature``, ``stretch``, ``area``,
     ``volume_density``, ``u``, ``flow_speed``, ``fluid_speed``, ``pressure``, ``tension`` (n,).
-    ``first_integrals`` maps "mass_flux", "bernoulli", "force", "moment", "energy" to their
+    ``first_integrals`` maps "volume_flux", "bernoulli", "force", "moment", "energy" to their
     values at every sample, computed from the Lagrangian density (waves.md §2); they are
     constant up to the solver's error.
 
-    Scalars: ``speed`` c (m/s), ``wavelength`` Λ (m; ``inf`` when not periodic), ``mass_flux``
+    Scalars: ``speed`` c (m/s), ``wavelength`` Λ (m; ``inf`` when not periodic), ``volume_flux``
     m0 (m³/s), ``bernoulli`` P_B (Pa), ``energy_flux`` (W); vectors ``shift`` R(ξ+Λ) − R(ξ) (m),
     ``load`` N (N), ``moment_integral`` (N m). ``family`` names the family and
     ``parameters`` holds the inputs (JSON-serialisable).
@@ -104,7 +104,7 @@ class WaveProfile:
     first_integrals: dict
     speed: float
     wavelength: float
-    mass_flux: float
+    volume_flux: float
     bernoulli: float
     energy_flux: float
     shift: np.ndarray
@@ -134,7 +134,7 @@ class WaveProfile:
         rmax = float(np.max(np.linalg.norm(self.position, axis=1))) + 1e-300
         mmax = float(np.max(np.abs(self.moment)))
         scales = {
-            "mass_flux": abs(self.mass_flux) + 1e-300,
+            "volume_flux": abs(self.volume_flux) + 1e-300,
             "bernoulli": max(abs(self.bernoulli), float(np.max(np.abs(self.pressure))), 1.0),
             "force": nmax + 1e-300,
             "moment": mmax + rmax * nmax + 1e-300,

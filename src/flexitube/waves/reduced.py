@@ -372,7 +372,7 @@ def first_integrals(tube, c, r, Lam, Omega, Gamma, u, Q, mu, nu):
     :func:`~flexitube.model.lagrangian.lagrangian_density` (autodiff), each integral is
     f − c h of a conservation law ∂_t h + ∂_s f = 0:
 
-    * ``mass_flux`` Q(u − c), m³/s;
+    * ``volume_flux`` Q(u − c), m³/s;
     * ``bernoulli`` −(P_Q − (u − c) P_u / Q) = p + ½ρ|v|², Pa (relabelling symmetry);
     * ``force`` N = −Λ(P_Γ − c P_γ), N (translations);
     * ``moment`` M = −[r × Λ(P_Γ − c P_γ) + Λ(P_Ω − c P_ω)], N m (rotations);
@@ -394,7 +394,7 @@ def first_integrals(tube, c, r, Lam, Omega, Gamma, u, Q, mu, nu):
         h_E = ga @ P_ga + om @ P_om + u * P_u - Lval
         f_E = ga @ P_Ga + om @ P_Om + u * u * P_u - u * Q * P_Q
         return dict(
-            mass_flux=Q * w,
+            volume_flux=Q * w,
             bernoulli=-(P_Q - w * P_u / Q),
             force=-(L @ Fb),
             moment=-(jnp.cross(r, L @ Fb) + L @ (P_Om - c * P_om)),
