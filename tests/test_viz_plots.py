@@ -30,7 +30,7 @@ from flexitube.viz.plots import (
     snapshot_times,
     view_basis,
 )
-from flexitube.viz.viewer import TUBE_RGB, viewer_data, write_viewer
+from flexitube.viz.viewer import TUBE_RGB, render_page, viewer_data, write_viewer
 
 
 @pytest.fixture(scope="module")
@@ -166,3 +166,35 @@ def test_mp4_without_ffmpeg_is_a_clear_error(results, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # as if not installed
     with pytest.raises(ParameterError, match="^--out: MP4 needs ffmpeg: pip install"):
         animate(load(results), tmp_path / "a.mp4")
+
+
+@pytest.mark.parametrize("step, decimals", [(0.02, 2), (0.025, 3), (0.5, 1), (2.0, 0),
+                                            (1 / 3, 3), (1e-4, 4), (0.1, 1)])
+def test_time_decimals_follow_the_save_interval(step, decimals):
+    from flexitube.viz.viewer import time_decimals
+
+    t = np.cumsum(np.full(200, step)) - step  # accumulated, as a run's clock is
+    assert time_decimals(t) == decimals
+
+
+def test_viewer_times_are_rounded_to_the_save_interval(results):
+    data = viewer_data(load(results), max_frames=300)  # saved every 0.02 s over 3 s
+    assert data["time_decimals"] == 2
+    times = data["times"]
+    assert all(len(repr(x)) <= 4 for x in times), [x for x in times if len(repr(x)) > 4]
+    assert times[0] == 0.0 and times[-1] == 3.0 and 2.8 in times
+    page = render_page(data)
+    assert "toFixed(D.time_decimals)" in page and "toFixed(3)" not in page
+
+
+@pytest.mark.skipif(CHROMIUM is None, reason="needs Chromium (apt-get install -y chromium)")
+def test_viewer_shows_the_time_with_the_save_interval_decimals(results, tmp_path):
+    page = write_viewer(load(results), tmp_path / "view.html", max_frames=300)
+    with tempfile.TemporaryDirectory() as profile:
+        dom = subprocess.run(
+            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={profile}", "--virtual-time-budget=2000", "--dump-dom",
+             page.resolve().as_uri() + "#frame=140"],
+            check=True, capture_output=True, text=True, timeout=120).stdout
+    assert re.search(r'<span id="time"[^>]*>t = 2\.80 s</span>', dom), dom[-500:]

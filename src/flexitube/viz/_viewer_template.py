@@ -91,7 +91,7 @@ function draw(){
     const q=rot([C[0]+e[0],C[1]+e[1],C[2]+e[2]]); g.strokeStyle=c; g.fillStyle=c; g.lineWidth=2;
     g.beginPath(); g.moveTo(o[0],o[1]); g.lineTo(o[0]+28*q[0],o[1]-28*q[1]); g.stroke();
     g.fillText(l,o[0]+34*q[0]-3,o[1]-34*q[1]+4);});
-  document.getElementById("time").textContent="t = "+T[frame].toFixed(3)+" s";
+  document.getElementById("time").textContent="t = "+T[frame].toFixed(D.time_decimals)+" s";
   slider.value=frame;
 }
 function tick(now){

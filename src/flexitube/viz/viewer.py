@@ -12,6 +12,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import math
 import re
 from pathlib import Path
 
@@ -28,8 +29,26 @@ def _b64(arr) -> str:
     return base64.b64encode(np.ascontiguousarray(arr, dtype="<f4").tobytes()).decode("ascii")
 
 
+def time_decimals(t) -> int:
+    """Decimals that show the saved times ``t`` (s) as the save interval's multiples, without
+    floating-point noise (2.7999999999999 s): those of the interval's significant digits,
+    at most three of them (0.02 s → 2, 0.025 s → 3, 0.5 s → 1, 2 s → 0, 1/3 s → 3)."""
+    steps = np.diff(np.asarray(t, dtype=float))
+    steps = steps[steps > 0]
+    if len(steps) == 0:
+        return 3
+    dt = float(np.median(steps))
+    # the decimal of the interval's leading digit (0.09999999 s counts as 0.1 s)
+    lead = max(0, -math.floor(math.log10(dt) + 1e-6))
+    for d in range(lead, lead + 3):
+        if abs(round(dt, d) - dt) <= 1e-6 * dt:
+            return d
+    return lead + 2
+
+
 def viewer_data(ds, max_frames: int = 300) -> dict:
-    """The JSON-able payload of the viewer: frames (positions, m), times (s), radii (m)."""
+    """The JSON-able payload of the viewer: frames (positions, m), times (s, rounded to
+    ``time_decimals`` decimals, as the page shows them), radii (m)."""
     from flexitube.viz.animate import frame_indices
 
     pos = ds["position"].values
@@ -48,6 +67,7 @@ def viewer_data(ds, max_frames: int = 300) -> dict:
         radius = np.full((len(idx), n_nodes), r0)
     # a thin tube would vanish on screen: draw it at least 0.6 % of its length thick
     radius = np.maximum(radius, 0.006 * L)
+    decimals = time_decimals(t)
     return {
         "title": str(ds.attrs.get("title") or ds.attrs.get("case_name") or "flexitube"),
         "summary": str(ds.attrs.get("summary", "")),
@@ -57,7 +77,8 @@ def viewer_data(ds, max_frames: int = 300) -> dict:
                                                                                  "open") == "open",
         "n_frames": int(len(idx)),
         "n_nodes": int(n_nodes),
-        "times": t[idx].tolist(),
+        "times": np.round(t[idx], decimals).tolist(),
+        "time_decimals": decimals,
         "positions": _b64(pos[idx]),
         "radius": _b64(radius),
         "colour": "rgb({},{},{})".format(*TUBE_RGB),
