@@ -28,6 +28,11 @@ def _echo_written(path: Path) -> None:
     typer.echo(f"wrote {path}")
 
 
+FRAME_HELP = ("auto | lab | comoving: comoving removes the material's mean drift (default "
+              "for a travelling wave); gravity always points down the picture.")
+EXAGGERATE_HELP = "Multiply the displacement from the reference shape (stated on the picture)."
+
+
 def plot(
     results: Annotated[Path, typer.Argument(help=RESULTS_HELP)],
     what: Annotated[
@@ -40,17 +45,20 @@ def plot(
         ),
     ] = None,
     dpi: Annotated[int, typer.Option(min=20, max=1200, help="Resolution of raster images.")] = 120,
+    frame: Annotated[str, typer.Option("--frame", help=FRAME_HELP)] = "auto",
+    exaggerate: Annotated[float, typer.Option("--exaggerate", help=EXAGGERATE_HELP)] = 1.0,
 ) -> None:
     """Plot a run: tip motion, energy budget, space–time map or snapshots of the tube."""
     from flexitube.io.netcdf import drawable, load
-    from flexitube.viz.plots import KINDS, save_figure
+    from flexitube.viz.plots import KINDS, check_frame, save_figure
 
     if what not in KINDS:
         raise ParameterError("--what", f"must be one of {', '.join(KINDS)}", what)
+    check_frame(frame, exaggerate)
     target = writable_file(_out_path(results, out, f"{what}.png"), "--out",
                            (".png", ".pdf", ".svg"))
     ds = drawable(load(results))
-    _echo_written(save_figure(ds, target, what, dpi=dpi))
+    _echo_written(save_figure(ds, target, what, dpi=dpi, frame=frame, exaggerate=exaggerate))
 
 
 def animate(
@@ -69,14 +77,19 @@ def animate(
     ] = 300,
     start: Annotated[float | None, typer.Option(help="Start at this time (s).")] = None,
     end: Annotated[float | None, typer.Option(help="End at this time (s).")] = None,
+    frame: Annotated[str, typer.Option("--frame", help=FRAME_HELP)] = "auto",
+    exaggerate: Annotated[float, typer.Option("--exaggerate", help=EXAGGERATE_HELP)] = 1.0,
 ) -> None:
     """Animate a run (side view in the plane of motion) as a GIF or MP4."""
     from flexitube.io.netcdf import drawable, load
     from flexitube.viz.animate import animate as make
+    from flexitube.viz.plots import check_frame
 
+    check_frame(frame, exaggerate)
     target = writable_file(_out_path(results, out, "animation.gif"), "--out", (".gif", ".mp4"))
     ds = drawable(load(results))
-    _echo_written(make(ds, target, fps=fps, max_frames=frames, start=start, end=end))
+    _echo_written(make(ds, target, fps=fps, max_frames=frames, start=start, end=end,
+                       frame=frame, exaggerate=exaggerate))
 
 
 def view(

@@ -30,7 +30,7 @@ TEMPLATE = r"""<!DOCTYPE html>
   <option selected>1</option><option>2</option><option>4</option></select></label>
 </div>
 <div id="view"><canvas id="c"></canvas>
- <div id="info"><span id="summary"></span><br>drag: rotate · wheel: zoom · double click: reset</div></div>
+ <div id="info"><span id="summary"></span><br><span id="grid"></span> · drag: rotate · wheel: zoom · double click: reset</div></div>
 </div>
 <script>
 "use strict";
@@ -39,6 +39,7 @@ function f32(b64){const s=atob(b64),u=new Uint8Array(s.length);
   for(let i=0;i<s.length;i++)u[i]=s.charCodeAt(i);return new Float32Array(u.buffer);}
 const P=f32(D.positions), R=f32(D.radius), N=D.n_nodes, F=D.n_frames, T=D.times;
 document.getElementById("title").textContent=D.title;
+document.getElementById("grid").textContent=D.grid_label+" (floor squares)";
 document.getElementById("summary").textContent=(D.summary||"")+(D.status&&D.status!=="completed"?" ["+D.status+"]":"");
 // scene centre and size from all frames
 let lo=[1e30,1e30,1e30], hi=[-1e30,-1e30,-1e30];
@@ -63,12 +64,14 @@ function draw(){
   g.setTransform(dpr,0,0,dpr,0,0); g.clearRect(0,0,w,h);
   const scale=0.8*Math.min(w,h)/S*cam.zoom, dist=2.5*S;
   const proj=p=>{const q=rot(p), k=dist/(dist-q[2]); return [w/2+scale*k*q[0], h/2-scale*k*q[1], q[2], k];};
-  // floor grid through the lowest point, for orientation
+  // floor grid through the lowest point, lines at multiples of D.grid_step (m, stated in the info box)
   g.lineWidth=1; g.strokeStyle="#d8d8d4";
-  const n=8, zf=lo[2];
-  for(let i=0;i<=n;i++){const a=-S/2+S*i/n;
-    let p=proj([C[0]+a,C[1]-S/2,zf]), q=proj([C[0]+a,C[1]+S/2,zf]); g.beginPath();g.moveTo(p[0],p[1]);g.lineTo(q[0],q[1]);g.stroke();
-    p=proj([C[0]-S/2,C[1]+a,zf]); q=proj([C[0]+S/2,C[1]+a,zf]); g.beginPath();g.moveTo(p[0],p[1]);g.lineTo(q[0],q[1]);g.stroke();}
+  const st=D.grid_step, zf=lo[2];
+  const x0=Math.floor((C[0]-S/2)/st)*st, x1=Math.ceil((C[0]+S/2)/st)*st, y0=Math.floor((C[1]-S/2)/st)*st, y1=Math.ceil((C[1]+S/2)/st)*st;
+  for(let i=0;x0+i*st<=x1+1e-9*st;i++){const a=x0+i*st;
+    const p=proj([a,y0,zf]), q=proj([a,y1,zf]); g.beginPath();g.moveTo(p[0],p[1]);g.lineTo(q[0],q[1]);g.stroke();}
+  for(let i=0;y0+i*st<=y1+1e-9*st;i++){const a=y0+i*st;
+    const p=proj([x0,a,zf]), q=proj([x1,a,zf]); g.beginPath();g.moveTo(p[0],p[1]);g.lineTo(q[0],q[1]);g.stroke();}
   const base=frame*N*3, pts=[];
   for(let i=0;i<N;i++)pts.push(proj([P[base+3*i],P[base+3*i+1],P[base+3*i+2]]));
   const segs=[]; const M=D.closed?N:N-1;

@@ -1,8 +1,10 @@
 """Animations of a run: GIF (Pillow) or MP4 (ffmpeg from imageio-ffmpeg).
 
-The animation shows the centre line in the view plane of :func:`flexitube.viz.plots.view_basis`
-(tube axis × main direction of motion), drawn with its thickness to scale when the tube is
-thick enough to see, with the time and the run summary in the title.
+The animation shows the centre line in the :class:`~flexitube.viz.plots.DrawingFrame` of
+:func:`flexitube.viz.plots.drawing_frame` (gravity down the page when the run has gravity, else
+the plane of the tube axis and its main direction of motion; optionally co-moving and with an
+exaggerated displacement, both stated in the figure), drawn with its thickness to scale when
+the tube is thick enough to see, with the time and the run summary in the title.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import numpy as np
 
 from flexitube.errors import ParameterError
 from flexitube.io.netcdf import drawable
-from flexitube.viz.plots import TUBE_COLOUR, project, view_basis
+from flexitube.viz.plots import TUBE_COLOUR, drawing_frame
 
 
 def _ffmpeg() -> str:
@@ -49,13 +51,17 @@ def playback_indices(t, fps: int, max_frames: int) -> tuple[np.ndarray, float]:
 
 
 def animate(ds, out, *, fps: int = 20, max_frames: int = 300, dpi: int = 80,
-            start: float | None = None, end: float | None = None) -> Path:
+            start: float | None = None, end: float | None = None, frame: str = "auto",
+            exaggerate: float = 1.0) -> Path:
     """Write an animation of the results Dataset ``ds`` to ``out`` (.gif or .mp4); returns it.
 
     ``fps`` frames per second of the file. The run plays in real time when at most
     ``max_frames`` frames suffice, else faster (the title shows the speed-up; see
     :func:`playback_indices`). ``start``/``end`` (s) restrict it to part of the run (e.g. the
-    last seconds of a limit cycle); the axes still fit the whole motion. Frames are rendered
+    last seconds of a limit cycle); the axes still fit the whole motion. ``frame`` ("auto",
+    "lab", "comoving") and ``exaggerate`` (factor on the displacement from the reference
+    shape) choose the drawing frame (:func:`~flexitube.viz.plots.drawing_frame`); what is not
+    the plain laboratory view is written under the title. Frames are rendered
     by blitting the moving tube onto a pre-rendered background (a few ms per frame) and
     encoded with Pillow (GIF, fixed adaptive palette) or ffmpeg (MP4, H.264, yuv420p).
     """
@@ -70,8 +76,8 @@ def animate(ds, out, *, fps: int = 20, max_frames: int = 300, dpi: int = 80,
         raise ParameterError("RESULTS", "the results file holds no saved states yet")
     drawable(ds)
     ffmpeg = _ffmpeg() if suffix == ".mp4" else None
-    basis = view_basis(ds)
-    p = project(ds, basis)
+    fr = drawing_frame(ds, frame, exaggerate)
+    p = fr.positions(ds)
     t = ds["time"].values
     window = np.ones(len(t), bool)
     if start is not None:
@@ -93,16 +99,22 @@ def animate(ds, out, *, fps: int = 20, max_frames: int = 300, dpi: int = 80,
     pad = 0.05 * max(np.ptp(xa), np.ptp(ya), 1e-9)
     # 512 × 320 px at 80 dpi: multiples of 16, as H.264 wants; a fixed layout (fast)
     fig = Figure(figsize=(6.4, 4.0), dpi=dpi)
-    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.13, top=0.86)
+    note = fr.note
+    fig.subplots_adjust(left=0.12, right=0.97, bottom=0.13, top=0.81 if note else 0.86)
     canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     ax.set_xlim(xa.min() - pad, xa.max() + pad)
     ax.set_ylim(ya.min() - pad, ya.max() + pad)
     ax.set_aspect("equal", adjustable="box")
-    ax.set_xlabel("axis (m)")
-    ax.set_ylabel("motion (m)")
+    ax.set_xlabel(fr.labels[0])
+    ax.set_ylabel(fr.labels[1])
     ax.grid(alpha=0.3)
-    ax.plot(p[0, :, 0], p[0, :, 1], color="0.7", lw=1, ls="--")  # the initial shape
+    x0, y0 = p[0, :, 0], p[0, :, 1]
+    if closed:
+        x0, y0 = np.append(x0, x0[0]), np.append(y0, y0[0])
+    ax.plot(x0, y0, color="0.7", lw=1, ls="--")  # the initial shape
+    if note:
+        fig.text(0.5, 0.875, note, ha="center", va="top", fontsize="x-small", color="0.3")
     title = str(ds.attrs.get("title") or ds.attrs.get("case_name") or "")
     summary = str(ds.attrs.get("summary", ""))
     canvas.draw()

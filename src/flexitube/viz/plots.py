@@ -384,6 +384,18 @@ def _gravity_basis(ds, up: np.ndarray, drift: np.ndarray) -> np.ndarray:
     return np.stack([e_h, up, np.cross(e_h, up)])
 
 
+def check_frame(frame: str, exaggerate: float) -> None:
+    """Raise a :class:`~flexitube.errors.ParameterError` naming ``--frame`` or
+    ``--exaggerate`` unless ``frame`` is one of :data:`FRAMES` and ``exaggerate`` a finite
+    positive factor (dimensionless)."""
+    from flexitube.errors import ParameterError
+
+    if frame not in FRAMES:
+        raise ParameterError("--frame", f"must be one of {', '.join(FRAMES)}", frame)
+    if not (np.isfinite(exaggerate) and exaggerate > 0):
+        raise ParameterError("--exaggerate", "must be a finite number > 0", exaggerate)
+
+
 def drawing_frame(ds, frame: str = "auto", exaggerate: float = 1.0) -> DrawingFrame:
     """The :class:`DrawingFrame` of the pictures of a run.
 
@@ -395,12 +407,7 @@ def drawing_frame(ds, frame: str = "auto", exaggerate: float = 1.0) -> DrawingFr
     travelling-wave case, :func:`is_travelling_wave`, whose material drifts by more than
     0.1 % of the tube's length over the run; else the laboratory frame). ``exaggerate``
     (dimensionless, > 0) multiplies the displacement from the reference shape."""
-    from flexitube.errors import ParameterError
-
-    if frame not in FRAMES:
-        raise ParameterError("--frame", f"must be one of {', '.join(FRAMES)}", frame)
-    if not (np.isfinite(exaggerate) and exaggerate > 0):
-        raise ParameterError("--exaggerate", "must be a positive number", exaggerate)
+    check_frame(frame, exaggerate)
     t = ds["time"].values.astype(float)
     notes = []
     drift = np.zeros(3)

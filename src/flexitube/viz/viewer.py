@@ -3,8 +3,9 @@
 One HTML file with everything inline (data as base64 Float32 arrays, a small hand-written
 canvas renderer, CSS): it opens from disk with no network. It shows the tube in 3D as a
 shaded tube (depth-sorted segments with perspective), a time slider, play/pause and speed,
-the run summary, and the camera turns with the mouse (drag), zooms (wheel) and resets
-(double click). Keyboard: space = play/pause, ←/→ = step.
+the run summary, a floor grid of stated spacing (:func:`grid_step`), and the camera turns
+with the mouse (drag), zooms (wheel) and resets (double click). Keyboard: space = play/pause,
+←/→ = step.
 """
 
 from __future__ import annotations
@@ -28,8 +29,19 @@ def _b64(arr) -> str:
     return base64.b64encode(np.ascontiguousarray(arr, dtype="<f4").tobytes()).decode("ascii")
 
 
+def grid_step(size: float, lines: int = 8) -> float:
+    """Spacing (m) of the viewer's floor grid for a scene ``size`` m across: the number
+    1, 2 or 5 × 10^k nearest to ``size / lines`` (geometrically), so the grid has about
+    ``lines`` lines each way and its spacing reads as a round number ("grid 0.1 m")."""
+    target = max(float(size), 1e-9) / lines
+    decade = 10.0 ** np.floor(np.log10(target))
+    steps = np.array([1.0, 2.0, 5.0, 10.0]) * decade
+    return float(steps[np.argmin(np.abs(np.log(steps / target)))])
+
+
 def viewer_data(ds, max_frames: int = 300) -> dict:
-    """The JSON-able payload of the viewer: frames (positions, m), times (s), radii (m)."""
+    """The JSON-able payload of the viewer: frames (positions, m), times (s), radii (m), and
+    the floor grid's spacing (m, :func:`grid_step` of the scene's size) with its label."""
     from flexitube.viz.animate import frame_indices
 
     pos = ds["position"].values
@@ -48,6 +60,9 @@ def viewer_data(ds, max_frames: int = 300) -> dict:
         radius = np.full((len(idx), n_nodes), r0)
     # a thin tube would vanish on screen: draw it at least 0.6 % of its length thick
     radius = np.maximum(radius, 0.006 * L)
+    shown = pos[idx][np.isfinite(pos[idx]).all(axis=-1)]
+    size = float(np.max(np.ptp(shown, axis=0))) if len(shown) else 0.0
+    step = grid_step(size)
     return {
         "title": str(ds.attrs.get("title") or ds.attrs.get("case_name") or "flexitube"),
         "summary": str(ds.attrs.get("summary", "")),
@@ -61,6 +76,8 @@ def viewer_data(ds, max_frames: int = 300) -> dict:
         "positions": _b64(pos[idx]),
         "radius": _b64(radius),
         "colour": "rgb({},{},{})".format(*TUBE_RGB),
+        "grid_step": step,
+        "grid_label": f"grid {step:g} m",
     }
 
 
