@@ -71,16 +71,18 @@ def test_initial_displacement_is_the_mode_with_its_amplitude(first):
 
 
 def test_mode_number_follows_the_modes_command(first):
+    """The column "#" of ``flexitube modes`` is the number ``initial.mode`` takes."""
     case, _ = first
     listed = linear_modes(case, count=1000).modes
-    assert listed[0]["motion"] == "lateral" and listed[0]["growth_rate"] > 0
-    torsion = next(i for i, m in enumerate(listed) if m["motion"] == "torsion")
-    lateral = next(i for i, m in enumerate(listed) if i > 1 and m["motion"] == "lateral")
-    ms = mode_state(hose(lateral + 1))
-    assert ms.eigenvalue == pytest.approx(complex(*listed[lateral]["eigenvalue"]), rel=1e-9)
+    least = next(m for m in listed if 1 in m["numbers"])
+    assert least["kind"] == "bending" and least["growth_rate"] > 0
+    torsion = next(m for m in listed if m["kind"] == "torsion")["numbers"][0]
+    bending = next(m for m in listed if m["kind"] == "bending" and min(m["numbers"]) > 2)
+    ms = mode_state(hose(bending["numbers"][0]))
+    assert ms.eigenvalue == pytest.approx(complex(*bending["eigenvalue"]), rel=1e-9)
     with pytest.raises(ParameterError, match=rf"^initial.mode: this mode does not move the "
                        rf"nodes \(a torsion mode: the sections only rotate\); the first that "
-                       rf"does is mode 1; flexitube modes lists them, got {torsion + 1}$"):
-        mode_state(hose(torsion + 1))
+                       rf"does is mode 1; flexitube modes lists them, got {torsion}$"):
+        mode_state(hose(torsion))
     with pytest.raises(ParameterError, match=r"^initial.mode: must be <= \d+ \(the number of"):
         mode_state(hose(1000))

@@ -429,21 +429,32 @@ def engine(case: Case) -> Engine:
 
 @dataclasses.dataclass(frozen=True)
 class ModesResult:
-    """Eigenvalues of the case linearised about its equilibrium.
+    """Eigenvalues of the case linearised about its equilibrium, grouped (:func:`linear_modes`).
 
-    ``modes``: list of dicts with ``eigenvalue`` [Re, Im] (1/s), ``frequency_hz``,
-    ``growth_rate`` (1/s, > 0 unstable), ``damping_ratio`` (−Re λ/|λ|), ``kind``
-    ("oscillatory" or "static"), least stable first; ``stable``; ``verdict`` (one line).
+    ``modes``: list of rows, one per distinct eigenvalue of one kind, each a dict with
+    ``eigenvalue`` [Re, Im] (1/s, Im λ ≥ 0: a complex-conjugate pair is one row),
+    ``frequency_hz`` (|Im λ|/2π), ``growth_rate`` (Re λ, 1/s, > 0 unstable),
+    ``damping_ratio`` (−Re λ/|λ|), ``static`` (real λ), ``kind`` (one of :data:`MODE_KINDS`,
+    :func:`_kind`), ``plane`` (bending and shear: the laboratory axis "x", "y" or "z" the
+    tube moves along, "d2"/"d3" a section axis of the equilibrium, "mixed"; a degenerate
+    pair lists both, "y, z"; None for torsion and axial), ``multiplicity`` (how many
+    eigenvalues share it to round-off, :func:`_same_eigenvalue`), ``numbers`` (the place of
+    each in the list that ``initial.mode`` counts, 1 = the least stable), ``resolved``;
+    ordered by kind (:data:`MODE_KINDS`), growing modes first, then by frequency. ``stable``;
+    ``verdict`` (one line). ``shapes`` (not in :meth:`to_dict`): per row the mode shape that
+    :func:`flexitube.viz.modes.mode_figure` draws (:func:`_shape_of`).
     """
 
     case: str
     modes: list
     stable: bool
     verdict: str
+    shapes: list = dataclasses.field(default_factory=list, repr=False, compare=False)
 
     def to_dict(self) -> dict:
-        """JSON-friendly dict."""
-        return dataclasses.asdict(self)
+        """JSON-friendly dict (without the shapes)."""
+        return {"case": self.case, "modes": self.modes, "stable": self.stable,
+                "verdict": self.verdict}
 
 
 def steady(case: Case) -> Case:
@@ -523,12 +534,9 @@ def _unflatten(sys, lin, x):
     return full[: 3 * nn].reshape(nn, 3), full[3 * nn: 3 * nn + 3 * N].reshape(N, 3)
 
 
-def _motion(sys, state, dr, dtheta) -> str:
-    """What a mode moves: "torsion" (the nodes stay put, |Δr| < 1e-6 L |Δθ|), "axial" (90 %
-    of Σ|Δr|² along the local tangent of the equilibrium) or "lateral"."""
-    L = float(sys.length)
-    if np.abs(dr).max() <= 1e-6 * L * np.abs(dtheta).max():
-        return "torsion"
+def _node_tangents(sys, state) -> np.ndarray:
+    """Unit tangents (n_nodes, 3) of the equilibrium's centre line at the nodes (simulator
+    frame): centred differences inside, one-sided at the ends of an open tube."""
     r = np.asarray(state.config.r, dtype=float)
     nxt = np.roll(r, -1, axis=0) if sys.cyclic else np.vstack([r[1:], 2 * r[-1] - r[-2]])
     if sys.topology == "periodic":
@@ -537,35 +545,269 @@ def _motion(sys, state, dr, dtheta) -> str:
     if not sys.cyclic:  # centred differences inside, one-sided at the ends
         t[1:-1] = 0.5 * (r[2:] - r[:-2])
         t[-1] = r[-1] - r[-2]
-    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    return t / np.linalg.norm(t, axis=1, keepdims=True)
+
+
+def _motion(sys, state, dr, dtheta) -> str:
+    """What a mode moves: "torsion" (the nodes stay put, |Δr| < 1e-6 L |Δθ|), "axial" (90 %
+    of Σ|Δr|² along the local tangent of the equilibrium) or "lateral"."""
+    L = float(sys.length)
+    if np.abs(dr).max() <= 1e-6 * L * np.abs(dtheta).max():
+        return "torsion"
+    t = _node_tangents(sys, state)
     along = np.sum(np.abs(np.einsum("ij,ij->i", dr, t)) ** 2)
     return "axial" if along > 0.9 * np.sum(np.abs(dr) ** 2) else "lateral"
 
 
-def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
-    """The ``count`` (default ``modes.count``) least stable modes of ``case`` about its
-    static equilibrium (discrete linearisation, flexitube.dynamics.linearise), with the
-    inflow and loads at their final, steady values (:func:`steady`); a ring or periodic
-    tube with its circulating flow (:func:`_analysis_state`). Modes above the band the
-    grid resolves (``resolved`` false, listed last) do not decide the verdict; one that
+#: The kinds of mode :func:`linear_modes` tells apart, in the order it lists them.
+MODE_KINDS = ("bending", "torsion", "axial", "shear")
+
+
+def _element_frames(state) -> np.ndarray:
+    """Λ of each element of the equilibrium (N, 3, 3), columns the section axes d1 (the
+    tangent), d2, d3 in the simulator's frame."""
+    from flexitube.model.rotations import quat_to_matrix
+
+    return np.asarray(quat_to_matrix(np.asarray(state.config.q, dtype=float)), dtype=float)
+
+
+def _element_ends(sys, state, x):
+    """Differences x[i+1] − x[i] over the elements of node values x (n_nodes, 3), the last
+    element of a ring or periodic tube closing on node 0 (the period added to positions
+    when ``x`` is the equilibrium's positions, ``None`` otherwise)."""
+    x = np.asarray(x)
+    nxt = np.roll(x, -1, axis=0)[: sys.n_elements]
+    return nxt - x[: sys.n_elements]
+
+
+def _kind(sys, state, dr, dtheta) -> str:
+    """The kind of a mode (node displacements ``dr`` (n_nodes, 3), element rotations
+    ``dtheta`` (N, 3, body frame: Λ = Λ_eq exp(θ̂)), complex):
+
+    * "torsion": the nodes stay put, the sections turn about the tangent (:func:`_motion`);
+    * "axial": the nodes move along the tangent (stretch, with the fluid column);
+    * "bending" or "shear", the nodes move sideways: the linearised strain of an element,
+      δΓ = Λᵀ(δr_s) − θ × Γ (model.md: Γ = Λᵀ r_s), has a lateral part, the shear strain,
+      and the lateral part of δr_s is the change of slope. In bending the sections follow the
+      slope (Euler–Bernoulli limit: the shear strain is a small fraction of the slope); a
+      shear mode (Timoshenko's second spectrum, above the cut-off √(κGA/ρI)) turns the
+      sections against the slope. "shear" when Σ|shear strain|² > Σ|slope change|² over
+      the elements, "bending" otherwise.
+    """
+    motion = _motion(sys, state, dr, dtheta)
+    if motion != "lateral":
+        return motion
+    r = np.asarray(state.config.r, dtype=float)
+    dx = _element_ends(sys, state, r)
+    if sys.topology == "periodic":
+        dx[-1] += np.asarray(sys.period_vector)
+    ds = np.linalg.norm(dx, axis=1, keepdims=True)
+    t = dx / ds
+    slope = _element_ends(sys, state, dr) / ds  # δ(r_s), lab (simulator) frame
+    if not sys.cyclic:
+        slope = slope[: sys.n_elements]
+    phi = np.einsum("eab,eb->ea", _element_frames(state), dtheta)  # rotations, same frame
+    strain = slope - np.cross(phi, t)  # Λ δΓ
+    lateral = lambda v: v - np.einsum("ei,ei->e", v, t)[:, None] * t  # noqa: E731
+    shear = np.sum(np.abs(lateral(strain)) ** 2)
+    return "shear" if shear > np.sum(np.abs(lateral(slope)) ** 2) else "bending"
+
+
+def _section_axes_at_nodes(sys, state) -> tuple[np.ndarray, np.ndarray]:
+    """The section axes d2, d3 of the equilibrium at the nodes (n_nodes, 3 each, simulator
+    frame): the mean of the adjacent elements' axes, made orthogonal to the node tangent."""
+    frames = _element_frames(state)
+    N, nn = sys.n_elements, sys.n_nodes
+    t = _node_tangents(sys, state)
+    out = []
+    for col in (1, 2):
+        d = frames[:, :, col]
+        acc = np.zeros((nn, 3))
+        acc[:N] += d
+        if sys.cyclic:
+            acc += np.roll(d, 1, axis=0)[:nn]
+        else:
+            acc[1:] += d
+        acc -= np.einsum("ij,ij->i", acc, t)[:, None] * t
+        out.append(acc / np.linalg.norm(acc, axis=1, keepdims=True))
+    return out[0], out[1]
+
+
+def _plane(sys, state, place: Placement, dr) -> str:
+    """The direction a bending or shear mode moves the tube in: the laboratory axis "x",
+    "y" or "z" that carries 90 % of Σ|lateral Δr|², else the section axis "d2" or "d3" of
+    the equilibrium (a curved tube) that does, else "mixed"."""
+    t = _node_tangents(sys, state)
+    lat = dr - np.einsum("ij,ij->i", dr, t)[:, None] * t
+    total = np.sum(np.abs(lat) ** 2)
+    lab = np.sum(np.abs(lat @ place.R.T) ** 2, axis=0)
+    if lab.max() >= 0.9 * total:
+        return "xyz"[int(np.argmax(lab))]
+    d2, d3 = _section_axes_at_nodes(sys, state)
+    local = [np.sum(np.abs(np.einsum("ij,ij->i", lat, d)) ** 2) for d in (d2, d3)]
+    if max(local) >= 0.9 * total:
+        return ("d2", "d3")[int(np.argmax(local))]
+    return "mixed"
+
+
+def _same_eigenvalue(a: complex, b: complex, scale: float) -> bool:
+    """Whether the eigenvalues ``a`` and ``b`` (1/s) are one eigenvalue to round-off:
+    |a − b| ≤ 1e-7 |a| + 1e-10 ``scale`` (``scale``: the largest |λ| of the spectrum).
+
+    Why these numbers: the two bending planes of an isotropic straight tube are mirror
+    blocks of one problem; solved separately their eigenvalues agree to the round-off of a
+    dense eigensolver, ε·cond ≈ 1e-12 relative, and a degenerate pair inside one block (a
+    ring's cos/sin pair) splits by at most √ε ≈ 1.5e-8 relative if it is defective. 1e-7
+    covers both, and is far below the discretisation error of any usable grid (≈ (π/N)²,
+    1e-3 on 100 elements), so no physically distinct pair is merged. The floor, 1e-10 of the
+    largest |λ|, is the round-off of eigenvalues near zero (rigid-body motions), which is set
+    by the size of the matrices, not by the eigenvalue itself."""
+    return abs(a - b) <= 1e-7 * abs(a) + 1e-10 * scale
+
+
+def _shape_of(sys, state, place: Placement, kind: str, dr, dtheta, amplitude: float,
+              outer_radius: float) -> dict:
+    """The shape of a mode as drawn: ``s`` (m, node arc length; element mid-points for
+    torsion), ``value`` (the mode at the phase of its largest excursion) and ``envelope``
+    (its modulus along s; the two differ where a complex mode travels), ``quantity``,
+    ``unit``. Bending and shear: the displacement (m) along the section axis (d2 or d3 of
+    the equilibrium, in the laboratory frame) that carries most of it; axial: the
+    displacement along the tangent (m); torsion: the twist angle (rad). Scaled to the
+    largest wall displacement ``amplitude`` (m): the largest node displacement, or for
+    torsion the outer radius times the largest twist (``outer_radius``, m)."""
+    s = np.asarray(sys.s_node(), dtype=float)
+    if kind == "torsion":
+        w = dtheta[:, 0]
+        s = 0.5 * (s[: sys.n_elements] + np.append(s[1:], float(sys.length))[: sys.n_elements])
+        quantity, unit, scale = "twist angle", "rad", amplitude / outer_radius
+    elif kind == "axial":
+        w = np.einsum("ij,ij->i", dr, _node_tangents(sys, state))
+        quantity, unit, scale = "axial displacement", "m", amplitude
+    else:
+        d2, d3 = _section_axes_at_nodes(sys, state)
+        w2, w3 = (np.einsum("ij,ij->i", dr, d) for d in (d2, d3))
+        w, axis = (w2, d2) if np.sum(np.abs(w2) ** 2) >= np.sum(np.abs(w3) ** 2) else (w3, d3)
+        direction = place.R @ axis[int(np.argmax(np.abs(w)))]
+        name = ("x", "y", "z")[int(np.argmax(np.abs(direction)))]
+        quantity, unit, scale = f"lateral displacement ({name})", "m", amplitude
+    phases = np.exp(1j * np.linspace(0.0, np.pi, 180, endpoint=False))
+    best = phases[int(np.argmax([np.max(np.abs((p * w).real)) for p in phases]))]
+    value = (best * w).real
+    peak = np.max(np.abs(value)) if sys.n_nodes else 0.0
+    k = scale / peak if peak > 0 else 0.0
+    if np.abs(value).max() > 0 and value[int(np.argmax(np.abs(value)))] < 0:
+        k = -k  # a stable sign: the largest excursion positive
+    return {"s": s, "value": k * value, "envelope": abs(k) * np.abs(w), "quantity": quantity,
+            "unit": unit}
+
+
+def _growth(lam: complex) -> float:
+    """Re λ, with |Re λ| below 1e-8 |λ| (floor 1e-8 1/s) counted as 0: the round-off of a
+    conservative system's imaginary eigenvalues (as in :func:`_least_stable_first`)."""
+    return float(lam.real) if abs(lam.real) > 1e-8 * max(1.0, abs(lam)) else 0.0
+
+
+def _select(rows: list, count: int) -> list:
+    """The ``count`` rows to report (each a distinct eigenvalue of one kind), in display
+    order. Chosen: the least stable row (the first of ``rows``, which are least stable
+    first) and every growing row the grid resolves, then the lowest rows of each kind in
+    turn (the lowest bending, torsion, axial and shear mode, then the second of each, …),
+    until ``count``. Shown: by kind (:data:`MODE_KINDS`), growing ones first (fastest
+    growth first), then by frequency."""
+    chosen = [0] if rows else []
+    chosen += [i for i, r in enumerate(rows)
+               if i and r["resolved"] and _growth(complex(*r["eigenvalue"])) > 0]
+    chosen = chosen[:count]
+    queues = {}
+    for i in sorted(range(len(rows)), key=lambda i: (rows[i]["frequency_hz"],
+                                                     -rows[i]["growth_rate"])):
+        queues.setdefault(rows[i]["kind"], []).append(i)
+    taken = set(chosen)
+    while len(chosen) < count and any(queues.values()):
+        for kind in MODE_KINDS:
+            q = queues.get(kind, [])
+            while q and q[0] in taken:
+                q.pop(0)
+            if q and len(chosen) < count:
+                chosen.append(q.pop(0))
+                taken.add(chosen[-1])
+
+    def key(i):
+        r = rows[i]
+        g = _growth(complex(*r["eigenvalue"]))
+        return (MODE_KINDS.index(r["kind"]), -g if g > 0 else 0.0, r["frequency_hz"],
+                -r["growth_rate"])
+
+    return sorted(chosen, key=key)
+
+
+def linear_modes(case: Case, *, count: int | None = None,
+                 kind: str | None = None) -> ModesResult:
+    """The modes of ``case`` about its static equilibrium (discrete linearisation,
+    flexitube.dynamics.linearise), with the inflow and loads at their final, steady values
+    (:func:`steady`); a ring or periodic tube with its circulating flow
+    (:func:`_analysis_state`).
+
+    Each eigenvalue λ (1/s) with Im λ ≥ 0 (the conjugate is the same real motion) is given
+    its kind (:func:`_kind`: bending, torsion, axial, shear); eigenvalues of one kind equal
+    to round-off (:func:`_same_eigenvalue`: the two bending planes of an isotropic straight
+    tube) are one row with their ``multiplicity``. ``count`` (default ``modes.count``) rows
+    are reported, chosen by :func:`_select`: the least stable and every growing mode, then
+    the lowest of each kind in turn; ``kind`` (one of :data:`MODE_KINDS`) keeps only that
+    kind. Modes above the band the grid resolves (``resolved`` false) do not decide the
+    verdict, which is made on the whole spectrum, whatever ``count`` and ``kind``; one that
     grows is mentioned in it (docs/theory/discretisation.md §9)."""
     from flexitube.dynamics.linearise import growing_outside_band, resolved
 
+    if kind is not None and kind not in MODE_KINDS:
+        raise ParameterError("kind", "must be one of " + ", ".join(MODE_KINDS), kind)
     sys = system(steady(case))
+    place = Placement.of(case)
     state, lin, lam, shapes = _spectrum(case, sys)
+    scale = float(np.max(np.abs(lam))) if len(lam) else 1.0
+    groups = []  # rows with their members' indices, in the order of lam (least stable first)
+    for j, value in enumerate(lam):
+        dr, dtheta = _unflatten(sys, lin, shapes[:, j])
+        k = _kind(sys, state, dr, dtheta)
+        plane = _plane(sys, state, place, dr) if k in ("bending", "shear") else None
+        for g in groups:
+            if g["kind"] == k and (_same_eigenvalue(value, g["lam"], scale)
+                                   or _same_eigenvalue(np.conj(value), g["lam"], scale)):
+                g["members"].append(j)
+                if plane is not None and plane not in g["planes"]:
+                    g["planes"].append(plane)
+                break
+        else:
+            groups.append({"kind": k, "lam": value, "members": [j],
+                           "planes": [] if plane is None else [plane]})
     rows = []
-    for j, value in enumerate(lam[: count or case.modes.count]):
+    for g in groups:
+        value = g["lam"]
+        value = complex(value.real, abs(value.imag))
         mag = abs(value)
-        static = abs(value.imag) <= 1e-8 * max(1.0, mag)
         rows.append({
             "eigenvalue": [float(value.real), float(value.imag)],
-            "frequency_hz": float(abs(value.imag) / (2 * np.pi)),
-            "growth_rate": float(value.real),
-            "damping_ratio": float(-value.real / mag) if mag > 0 else 0.0,
-            "kind": "static" if static else "oscillatory",
-            "motion": _motion(sys, state, *_unflatten(sys, lin, shapes[:, j])),
+            "frequency_hz": float(value.imag / (2 * np.pi)),
+            "growth_rate": float(value.real) + 0.0,  # + 0.0: no "-0" printed
+            "damping_ratio": float(-value.real / mag) + 0.0 if mag > 0 else 0.0,
+            "static": bool(abs(value.imag) <= 1e-8 * max(1.0, mag)),
+            "kind": g["kind"],
+            "plane": ", ".join(sorted(g["planes"])) if g["planes"] else None,
+            "multiplicity": len(g["members"]),
+            "numbers": [j + 1 for j in g["members"]],
             "resolved": bool(resolved(lin, value)),
         })
+    pick = [i for i in range(len(rows)) if kind is None or rows[i]["kind"] == kind]
+    chosen = [pick[i] for i in _select([rows[i] for i in pick], count or case.modes.count)]
+    amplitude = case.initial.perturbation if case.initial.perturbation > 0 else (
+        0.01 * float(case.tube.length))
+    shape_rows = []
+    for i in chosen:
+        j = groups[i]["members"][0]
+        dr, dtheta = _unflatten(sys, lin, shapes[:, j])
+        shape_rows.append(_shape_of(sys, state, place, rows[i]["kind"], dr, dtheta, amplitude,
+                                    float(case.tube.outer_radius)))
+    rows = [rows[i] for i in chosen]
     # the verdict: the modes in the band the grid resolves (docs/theory/discretisation.md §9)
     res = resolved(lin, lam)
     inside = lam[res]
@@ -586,7 +828,7 @@ def linear_modes(case: Case, *, count: int | None = None) -> ModesResult:
         verdict += (f"; a mode above the resolved band ({abs(w.imag) / 2 / np.pi:.4g} Hz > "
                     f"{lin.omega_resolved / 2 / np.pi:.4g} Hz) grows at {w.real:.3g} 1/s "
                     "(its damping is a discretisation error: refine to resolve it)")
-    return ModesResult(case.name, rows, stable, verdict)
+    return ModesResult(case.name, rows, stable, verdict, shape_rows)
 
 
 @dataclasses.dataclass(frozen=True)

@@ -267,39 +267,69 @@ def modes(
     count: Annotated[
         int | None,
         typer.Option(
-            "--count", "-n", min=1, max=1000, help="Number of modes (default: modes.count)."
+            "--count", "-n", min=1, max=1000,
+            help="Number of rows in all (a degenerate pair is one row; default: modes.count).",
         ),
+    ] = None,
+    kind: Annotated[
+        str | None,
+        typer.Option("--kind", help="Only modes of this kind: bending, torsion, axial, shear."),
+    ] = None,
+    plot: Annotated[
+        str | None,
+        typer.Option("--plot", help="Write the mode shapes of the listed modes to FILE "
+                     "(.png, .pdf or .svg)."),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     allow_code_outside: Annotated[
         bool, typer.Option("--allow-code-outside", help=ALLOW_CODE_HELP)] = False,
 ) -> None:
-    """Eigenvalues of the case linearised about its equilibrium (least stable first)."""
+    """Modes of the case linearised about its equilibrium, grouped by kind (bending, torsion,
+    axial, shear): the least stable and the growing ones, then the lowest of each kind."""
     from flexitube.case import Case
-    from flexitube.case.build import linear_modes
+    from flexitube.case.build import MODE_KINDS, linear_modes
 
+    if kind is not None and kind not in MODE_KINDS:
+        raise ParameterError("--kind", "must be one of " + ", ".join(MODE_KINDS), kind)
+    if plot is not None:
+        from flexitube.io.paths import writable_file
+
+        writable_file(plot, "--plot", (".png", ".pdf", ".svg"))
     c = Case.from_toml(case, allow_code_outside=allow_code_outside)
     enable_compilation_cache()
-    result = linear_modes(c, count=count)
+    result = linear_modes(c, count=count, kind=kind)
+    written = None
+    if plot is not None:
+        from flexitube.viz.modes import save_mode_figure
+
+        written = save_mode_figure(result, plot, title=c.title or c.name)
     if as_json:
         typer.echo(_modes_json(result))
+        if written is not None:
+            typer.echo(f"wrote {written}", err=True)
         return
+    from rich import box
     from rich.table import Table
 
-    table = Table(title=f"{c.title or c.name}: modes about the equilibrium")
+    table = Table(title=f"{c.title or c.name}: modes about the equilibrium",
+                  box=box.SIMPLE_HEAD)
+    # "#": the mode's number(s) in the list initial.mode counts (1 = the least stable);
     # "judged": the mode lies in the band in which the grid decides stability
     # (docs/theory/discretisation.md §9); the verdict is made on those modes only
-    for col in ("#", "frequency (Hz)", "growth rate (1/s)", "damping ratio", "kind", "motion",
-                "judged"):
-        table.add_column(col, justify="right")
+    for col in ("#", "kind", "plane", "mult.", "frequency (Hz)", "growth rate (1/s)",
+                "damping ratio", "judged"):
+        table.add_column(col, justify="left" if col in ("kind", "plane") else "right")
     for i, m in enumerate(result.modes):
+        if i and m["kind"] != result.modes[i - 1]["kind"]:
+            table.add_section()
         table.add_row(
-            str(i + 1),
+            ",".join(str(n) for n in m["numbers"]),
+            m["kind"],
+            m["plane"] or "",
+            str(m["multiplicity"]),
             f"{m['frequency_hz']:.5g}",
             f"{m['growth_rate']:.4g}",
             f"{m['damping_ratio']:.4g}",
-            m["kind"],
-            m["motion"],
             "yes" if m["resolved"] else "no",
         )
     console = _console(stderr=False)
@@ -308,6 +338,8 @@ def modes(
         console.print("judged = no: above the band in which this grid decides stability; "
                       "such a mode's damping is a discretisation error (refine the grid)")
     console.print(result.verdict)
+    if written is not None:
+        console.print(f"wrote {written}")
 
 
 def critical(
