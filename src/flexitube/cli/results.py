@@ -28,8 +28,9 @@ def _echo_written(path: Path) -> None:
     typer.echo(f"wrote {path}")
 
 
-FRAME_HELP = ("auto | lab | comoving: comoving removes the material's mean drift (default "
-              "for a travelling wave); gravity always points down the picture.")
+FRAME_HELP = ("Drawing frame: auto, lab or comoving (comoving removes the material's mean "
+              "drift; the default for a travelling wave). Gravity always points down the "
+              "picture.")
 EXAGGERATE_HELP = "Multiply the displacement from the reference shape (stated on the picture)."
 
 
