@@ -405,3 +405,29 @@ def test_the_demo_says_what_it_draws(tmp_path, fake_engine, capsys):
     for what in ("snapshots figure", "tip-motion figure", "animation", "HTML viewer"):
         assert f"drawing the {what} …" in captured.err, captured.err
     assert "animation.gif (" in captured.out  # with the time it took
+
+
+def test_set_overrides_a_run_and_is_recorded(case_file, tmp_path, fake_engine, capsys):
+    out = tmp_path / "set"
+    assert run(["run", str(case_file), "-o", str(out), "-q", "--set", "run.duration=1.5",
+                "-s", "fluid.speed=7"]) == 0
+    assert fake_engine[0].t_end == 1.5  # the engine was built from the overridden case
+    resolved = (out / "resolved.toml").read_text()
+    assert "#   --set run.duration=1.5\n#   --set fluid.speed=7\n" in resolved
+    from flexitube.case import Case
+
+    again = Case.from_string(resolved)  # the comments keep it a valid case
+    assert (again.run.duration, again.fluid.speed) == (1.5, 7.0)
+    assert (out / "case.toml").read_text() == CASE  # the file as written
+    ds = load(out)
+    assert ds.attrs["case_overrides"] == "run.duration=1.5\nfluid.speed=7"
+    capsys.readouterr()
+    assert run(["check", str(case_file), "--set", "fluid.speed=7"]) == 0
+    assert "with fluid.speed=7: valid." in capsys.readouterr().out
+    for argv, needle in ((["run", str(case_file), "--set", "fluid.sped=3"],
+                          "fluid.sped: unknown case key; did you mean 'speed'?"),
+                         (["modes", str(case_file), "--set", "speed"], "--set: must be"),
+                         (["critical", str(case_file), "--set", "tube.length=-1"],
+                          "tube.length: ")):
+        assert run(argv) == 2, argv
+        _one_line_error(capsys, needle)

@@ -21,6 +21,20 @@ from flexitube.errors import ParameterError
 CASE_HELP = "Case file (TOML, SI units; see docs/reference/case-file.md)."
 ALLOW_CODE_HELP = ("Let a custom cross-section law be code from outside the case's folder "
                    "(a file elsewhere, or an installed module).")
+SET_HELP = ("Override a case key, KEY=VALUE with VALUE in TOML (fluid.speed=7, "
+            "boundary.end=free, loads.gravity=[0, 0, -9.81]); repeatable, applied in order "
+            "and validated like the file.")
+SetOption = Annotated[list[str] | None,
+                      typer.Option("--set", "-s", metavar="<key=value>", help=SET_HELP)]
+
+
+def load_case(path, *, allow_code_outside: bool, overrides: list[str] | None):
+    """The case file at ``path`` with the ``--set`` overrides applied
+    (:meth:`flexitube.case.Case.with_overrides`)."""
+    from flexitube.case import Case
+
+    case = Case.from_toml(path, allow_code_outside=allow_code_outside)
+    return case.with_overrides(overrides or [])
 
 
 def enable_compilation_cache() -> str | None:
@@ -165,13 +179,14 @@ def run(
     ] = False,
     allow_code_outside: Annotated[
         bool, typer.Option("--allow-code-outside", help=ALLOW_CODE_HELP)] = False,
+    overrides: SetOption = None,
 ) -> None:
     """Simulate a case; results (netCDF, optional VTK) are written as the run goes."""
-    from flexitube.case import Case
 
     if out is not None and not out.strip():  # an empty --out would be the working directory
         raise ParameterError("--out", "must name a directory (use --out . for this one)", out)
-    result = execute(Case.from_toml(case, allow_code_outside=allow_code_outside),
+    result = execute(load_case(case, allow_code_outside=allow_code_outside,
+                               overrides=overrides),
                      None if out is None else Path(out), quiet=quiet)
     if result.status != "completed":
         raise typer.Exit(1)
@@ -185,14 +200,14 @@ def check(
     ] = False,
     allow_code_outside: Annotated[
         bool, typer.Option("--allow-code-outside", help=ALLOW_CODE_HELP)] = False,
+    overrides: SetOption = None,
 ) -> None:
     """Validate a case file (unknown keys, types, ranges, consistency) and describe it.
 
     A custom cross-section law is located and checked, never run (run, modes and critical
     run it)."""
-    from flexitube.case import Case
 
-    c = Case.from_toml(Path(case), allow_code_outside=allow_code_outside)
+    c = load_case(Path(case), allow_code_outside=allow_code_outside, overrides=overrides)
     code = c.custom_code()
     if resolved:
         typer.echo(c.to_toml(), nl=False)
@@ -207,7 +222,8 @@ def check(
 
         wave = exact_wave(c)
         system(c, wave=wave)
-    typer.echo(f"{case}: valid. {c.title or c.name}")
+    given = f" with {', '.join(c.overrides)}" if c.overrides else ""
+    typer.echo(f"{case}{given}: valid. {c.title or c.name}")
     if code is not None:
         typer.echo(f"  runs Python code: the cross-section law is the {code} (not run by check)")
     typer.echo(
@@ -256,10 +272,10 @@ def modes(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     allow_code_outside: Annotated[
         bool, typer.Option("--allow-code-outside", help=ALLOW_CODE_HELP)] = False,
+    overrides: SetOption = None,
 ) -> None:
     """Modes of the case linearised about its equilibrium, grouped by kind (bending, torsion,
     axial, shear): the least stable and the growing ones, then the lowest of each kind."""
-    from flexitube.case import Case
     from flexitube.case.build import MODE_KINDS, linear_modes
 
     if kind is not None and kind not in MODE_KINDS:
@@ -268,7 +284,7 @@ def modes(
         from flexitube.io.paths import writable_file
 
         writable_file(plot, "--plot", (".png", ".pdf", ".svg"))
-    c = Case.from_toml(case, allow_code_outside=allow_code_outside)
+    c = load_case(case, allow_code_outside=allow_code_outside, overrides=overrides)
     enable_compilation_cache()
     result = linear_modes(c, count=count, kind=kind)
     written = None
@@ -330,12 +346,12 @@ def critical(
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     allow_code_outside: Annotated[
         bool, typer.Option("--allow-code-outside", help=ALLOW_CODE_HELP)] = False,
+    overrides: SetOption = None,
 ) -> None:
     """Critical value of a case parameter: where the equilibrium first loses stability."""
-    from flexitube.case import Case
     from flexitube.case.build import critical_value
 
-    c = Case.from_toml(case, allow_code_outside=allow_code_outside)
+    c = load_case(case, allow_code_outside=allow_code_outside, overrides=overrides)
     key = param or c.critical.param
     c.numeric(key)  # a numeric key, or a one-line error
     for name, v in (("--low", low), ("--high", high)):
