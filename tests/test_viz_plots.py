@@ -198,3 +198,22 @@ def test_viewer_shows_the_time_with_the_save_interval_decimals(results, tmp_path
              page.resolve().as_uri() + "#frame=140"],
             check=True, capture_output=True, text=True, timeout=120).stdout
     assert re.search(r'<span id="time"[^>]*>t = 2\.80 s</span>', dom), dom[-500:]
+
+
+def test_mp4_after_jax_started_forks_nothing(results, tmp_path):
+    """Encoding an MP4 in a process where JAX runs (a notebook after a simulation) gives no
+    "os.fork() ... JAX ... deadlock" warning: ffmpeg is spawned, not forked with Python in
+    the child."""
+    import warnings
+
+    pytest.importorskip("imageio_ffmpeg")
+    from flexitube._jax import jnp
+
+    jnp.ones(3).block_until_ready()  # JAX's backend (and its fork warning) is up
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        path = animate(load(results), tmp_path / "a.mp4", max_frames=10)
+    assert not [w for w in caught if "fork" in str(w.message)], [str(w.message) for w in caught]
+    # an MP4 (its frames are decoded in test_gif_and_mp4; a reader here would fork itself)
+    data = path.read_bytes()
+    assert data[4:8] == b"ftyp" and len(data) > 2000

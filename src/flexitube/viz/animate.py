@@ -48,7 +48,7 @@ def playback_indices(t, fps: int, max_frames: int) -> tuple[np.ndarray, float]:
     return idx, span / max((len(idx) - 1) / fps, 1e-300)
 
 
-def animate(ds, out, *, fps: int = 20, max_frames: int = 300, dpi: int = 80,
+def animate(ds, out, *, fps: int = 25, max_frames: int = 300, dpi: int = 80,
             start: float | None = None, end: float | None = None) -> Path:
     """Write an animation of the results Dataset ``ds`` to ``out`` (.gif or .mp4); returns it.
 
@@ -144,12 +144,47 @@ def _write_gif(frames, out: Path, fps: int) -> None:
 
 
 def _write_mp4(frames, out: Path, fps: int) -> None:
-    import imageio_ffmpeg
+    """Encode RGB frames with ffmpeg (H.264, yuv420p; the 512 × 320 frames need no scaling).
+
+    ffmpeg is started without forking this process where the platform allows:
+    ``close_fds=False`` and no ``preexec_fn`` let :mod:`subprocess` use ``posix_spawn``
+    (imageio-ffmpeg's writer passes ``preexec_fn``, which forks and runs Python in the child:
+    what JAX's "os.fork() ... deadlock" warning is about, after a simulation in the same
+    process). The descriptors Python opens are not inheritable, so none leaks into ffmpeg.
+    Where ``posix_spawn`` is not used, the child of the fork only calls ``exec`` (no Python
+    code runs in it, so no lock of JAX's threads can be needed there), and the warning is
+    silenced for that one call.
+    """
+    import subprocess
+    import warnings
+    from fractions import Fraction
 
     h, w = frames[0].shape[:2]
-    writer = imageio_ffmpeg.write_frames(str(out), (w, h), fps=fps, codec="libx264",
-                                         pix_fmt_out="yuv420p", macro_block_size=16)
-    writer.send(None)
-    for f in frames:
-        writer.send(np.ascontiguousarray(f).tobytes())
-    writer.close()
+    cmd = [_ffmpeg(), "-y", "-f", "rawvideo", "-vcodec", "rawvideo", "-s", f"{w}x{h}",
+           "-pix_fmt", "rgb24", "-r", str(Fraction(fps).limit_denominator()), "-i", "-",
+           "-an", "-vcodec", "libx264", "-pix_fmt", "yuv420p", "-crf", "25",
+           "-v", "error", str(out)]
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=r"os\.fork\(\) was called",
+                                category=RuntimeWarning)
+        proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.PIPE, close_fds=False)
+    try:
+        try:
+            for f in frames:
+                proc.stdin.write(np.ascontiguousarray(f).tobytes())
+        except BrokenPipeError:  # ffmpeg stopped early: its message below says why
+            pass
+        finally:
+            try:
+                proc.stdin.close()
+            except BrokenPipeError:
+                pass
+        err = proc.stderr.read().decode(errors="replace").strip()
+        proc.wait()
+    except BaseException:  # Ctrl-C while encoding: stop ffmpeg too
+        proc.kill()
+        proc.wait()
+        raise
+    if proc.returncode != 0:
+        raise RuntimeError(f"ffmpeg failed writing {out} (exit code {proc.returncode}): {err}")
