@@ -101,3 +101,16 @@ def test_motion_faster_than_the_frames_is_unresolved():
     t = np.arange(0.0, 2.0, 0.001)
     s = analyse_motion(t, 1e-3 * np.sin(2 * np.pi * 45.0 * t))
     assert s.kind == "oscillating" and s.frequency == pytest.approx(45.0, rel=5e-3)
+
+
+def test_the_amplitude_names_the_times_it_is_measured_over():
+    """A decaying swing (0.45 m at the start) is summarised by its amplitude in the final
+    window, and the message says which times that is: here the last quarter of 10 s."""
+    y = 0.45 * np.exp(-0.5 * T) * np.cos(W * T)
+    s = analyse_motion(T, y)
+    assert s.kind == "stable" and s.window == (7.5, 10.0)
+    # half the peak-to-peak range after t = 7.5 s, not the 0.45 m of the start
+    assert s.amplitude == pytest.approx(0.45 * np.exp(-0.5 * 7.5), rel=0.1)
+    assert f"amplitude {s.amplitude:.3g} m over t = 7.5 to 10 s" in s.message
+    cycle = analyse_motion(T, stuart_landau(T, 1e-3, 0.1, 1.5) * np.sin(W * T))
+    assert cycle.message.endswith("m over t = 7.5 to 10 s (limit cycle)"), cycle.message

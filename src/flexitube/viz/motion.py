@@ -11,9 +11,9 @@ Method (documented in docs/user/results.md):
 2. Frequency f (Hz): from the extremes of y between the zero crossings of y minus its linear
    trend over the last half: f = (extremes − 1) / (2 × their time span).
 3. Amplitude a (m): half the peak-to-peak range of y over the last analysis window (the last
-   quarter of the run, at least three periods, at most half). Growth rate σ (1/s):
-   least-squares slope of log a_k against time over the same window, a_k half the jump
-   between consecutive extremes (free of a slow offset).
+   quarter of the run, at least three periods, at most half; the message names its times).
+   Growth rate σ (1/s): least-squares slope of log a_k against time over the same window,
+   a_k half the jump between consecutive extremes (free of a slow offset).
 4. Classification, with w the window length (the envelope fit's scatter > 0.3 in log a_k:
    ``oscillating`` irregularly, several modes):
    * non-finite values → ``failed``; |d| > 100 L → ``diverged`` (blow-up);
@@ -55,7 +55,10 @@ class MotionSummary:
     * ``deflection`` -- final static displacement of the monitored point (mean over the final
       window), m.
     * ``node`` -- index of the monitored node (None when analysing a bare signal).
-    * ``message`` -- one line for people.
+    * ``message`` -- one line for people; an amplitude in it names the times it was measured
+      over (``amplitude 0.0115 m over t = 7.5 to 10 s``).
+    * ``window`` -- (first, last) saved time of the final window, s, over which ``amplitude``
+      and ``deflection`` are measured (None when there is none).
     """
 
     kind: str
@@ -65,6 +68,7 @@ class MotionSummary:
     deflection: float
     node: int | None
     message: str
+    window: tuple[float, float] | None = None
 
     def to_dict(self) -> dict:
         """JSON-friendly dict (units: Hz, m, 1/s)."""
@@ -173,6 +177,8 @@ def analyse_motion(time, displacement, *, length: float = 1.0, node: int | None 
     amp = 0.5 * float(np.ptp(y[last]))
     amp0 = 0.5 * float(np.ptp(y[first]))
     deflection = float(np.linalg.norm(d[last].mean(axis=0)))
+    w0, w1 = float(t[last][0]), float(t[-1])
+    over = f"over t = {_fmt(w0)} to {_fmt(w1)} s"  # where the amplitude is measured
     if oscillatory:
         # half the jump between consecutive extremes: an amplitude free of any slow offset
         a_k = 0.5 * np.abs(np.diff(ve))
@@ -191,28 +197,30 @@ def analyse_motion(time, displacement, *, length: float = 1.0, node: int | None 
         if scatter > 0.3:  # no single envelope: several modes beat (irregular motion)
             return MotionSummary("oscillating", freq, amp, None, deflection, node,
                                  f"oscillating irregularly (several modes; dominant {f} Hz), "
-                                 f"amplitude {_fmt(amp)} m")
+                                 f"amplitude {_fmt(amp)} m {over}", (w0, w1))
         if change > 0.2:
             return MotionSummary("fluttering", freq, amp, sigma, deflection, node,
-                                 f"fluttering (growing) at {f} Hz: amplitude {_fmt(amp)} m, "
-                                 f"growth rate {_fmt(sigma)} 1/s")
+                                 f"fluttering (growing) at {f} Hz: amplitude {_fmt(amp)} m "
+                                 f"{over}, growth rate {_fmt(sigma)} 1/s", (w0, w1))
         if change < -0.2:
             return MotionSummary("stable", freq, amp, sigma, deflection, node,
                                  f"stable: oscillation at {f} Hz decaying at "
-                                 f"{_fmt(-sigma)} 1/s, amplitude {_fmt(amp)} m")
+                                 f"{_fmt(-sigma)} 1/s, amplitude {_fmt(amp)} m {over}",
+                                 (w0, w1))
         if amp > 2 * amp0:
             return MotionSummary("fluttering", freq, amp, sigma, deflection, node,
-                                 f"fluttering at {f} Hz, amplitude {_fmt(amp)} m (limit cycle)")
+                                 f"fluttering at {f} Hz, amplitude {_fmt(amp)} m {over} "
+                                 "(limit cycle)", (w0, w1))
         return MotionSummary("oscillating", freq, amp, sigma, deflection, node,
-                             f"oscillating at {f} Hz, amplitude {_fmt(amp)} m, neither "
-                             "growing nor decaying")
+                             f"oscillating at {f} Hz, amplitude {_fmt(amp)} m {over}, neither "
+                             "growing nor decaying", (w0, w1))
     d0 = float(np.max(mag[first]))
     if deflection > max(3 * d0, 1e3 * noise):
         growing = mag[-1] > 1.05 * float(np.median(mag[last]))
         state = "still growing" if growing else "settled"
         return MotionSummary("diverged", None, amp, None, deflection, node,
                              f"diverged (static divergence): deflection {_fmt(deflection)} m, "
-                             f"{state}")
+                             f"{state}", (w0, w1))
     # a slow oscillation: it crosses its mean, but too few times to measure growth or decay
     all_cross = _crossings(t, y - y.mean())
     if len(all_cross) >= 2 and np.ptp(y[half]) > max(0.5 * np.ptp(y), 1e3 * noise):
@@ -223,7 +231,7 @@ def analyse_motion(time, displacement, *, length: float = 1.0, node: int | None 
                              "to classify, run longer")
     what = "at rest" if np.max(mag[last]) < max(1e-3 * mag.max(), 1e3 * noise) else "settled"
     return MotionSummary("stable", None, amp, None, deflection, node,
-                         f"stable: {what}, deflection {_fmt(deflection)} m")
+                         f"stable: {what}, deflection {_fmt(deflection)} m", (w0, w1))
 
 
 def monitored_node(position) -> int:
