@@ -3,6 +3,7 @@
 * ``docs/reference/case-file.md`` from :mod:`flexitube.case.schema` and
   ``docs/reference/results.md`` from :mod:`flexitube.io.schema` are regenerated at every
   build (written only when they change, so ``mkdocs serve`` does not loop);
+* ``docs/user/tutorial.md`` from ``examples/tutorial.py`` (text and code cells), likewise;
 * the navigation lists the pages that exist: theory pages (``docs/theory/*.md``, written by
   the module owners) and the validation report are picked up when present.
 """
@@ -63,6 +64,43 @@ def generate_references() -> None:
     _write_if_changed(DOCS / "reference" / "results.md", results)
 
 
+TUTORIAL_SCRIPT = DOCS.parent / "examples" / "tutorial.py"
+
+
+def tutorial_markdown(script: str) -> str:
+    """``docs/user/tutorial.md`` from the tutorial script (notebook "percent" format): its
+    ``# %% [markdown]`` cells as text, its code cells as Python blocks, so that the page reads
+    as the notebook does, also where no snippet is expanded (the repository host)."""
+    cells: list[tuple[str, list[str]]] = []
+    for line in script.splitlines():
+        if line.startswith("# %%"):
+            cells.append(("markdown" if "[markdown]" in line else "code", []))
+        elif cells:
+            cells[-1][1].append(line)
+    parts = []
+    for kind, lines in cells:
+        if kind == "markdown":
+            text = "\n".join(re.sub(r"^# ?", "", x) if x.startswith("#") else x for x in lines)
+        else:
+            code = "\n".join(x.replace("  # noqa: E402", "") for x in lines).strip("\n")
+            text = f"```python\n{code}\n```" if code else ""
+        if text.strip():
+            parts.append(text.strip("\n"))
+    title, *rest = parts  # the first cell is the title and its introduction
+    head, _, intro = title.partition("\n")
+    note = ("<!-- generated from examples/tutorial.py by docs/hooks.py; do not edit -->\n\n"
+            "This page is the script `examples/tutorial.py`: its text cells, then each code "
+            "cell as it runs, top to bottom (in VS Code or JupyterLab with jupytext the script "
+            "opens as this notebook).")
+    return "\n\n".join([head, note, intro.strip(), *rest]) + "\n"
+
+
+def generate_tutorial() -> None:
+    """Write ``docs/user/tutorial.md`` from ``examples/tutorial.py``."""
+    _write_if_changed(DOCS / "user" / "tutorial.md",
+                      tutorial_markdown(TUTORIAL_SCRIPT.read_text(encoding="utf-8")))
+
+
 def _title(path: Path) -> str:
     for line in path.read_text(encoding="utf-8").splitlines():
         m = re.match(r"#\s+(.+)", line)
@@ -102,5 +140,6 @@ def navigation() -> list:
 
 def on_config(config, **kwargs):
     generate_references()
+    generate_tutorial()
     config["nav"] = navigation()
     return config

@@ -58,3 +58,20 @@ def test_committed_case_reference_is_current():
 
 def test_tutorial_script_compiles():
     compile((ROOT / "examples" / "tutorial.py").read_text(), "tutorial.py", "exec")
+
+
+def test_committed_tutorial_page_is_the_script():
+    """docs/user/tutorial.md is generated from examples/tutorial.py (readable on the
+    repository host, where no snippet is expanded) and kept in step with it."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("docs_hooks", ROOT / "docs" / "hooks.py")
+    hooks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hooks)
+    script = (ROOT / "examples" / "tutorial.py").read_text(encoding="utf-8")
+    page = (ROOT / "docs" / "user" / "tutorial.md").read_text(encoding="utf-8")
+    assert page == hooks.tutorial_markdown(script), (
+        "docs/user/tutorial.md is stale: run .venv/bin/mkdocs build (docs/hooks.py "
+        "regenerates it from examples/tutorial.py)")
+    assert "--8<--" not in page and "simulate(run, out=OUT)" in page
+    assert page.startswith("# flexitube tutorial") and page.count("```python") >= 8
