@@ -81,15 +81,31 @@ def test_version(capsys):
     assert out == f"flexitube {version()}\n" and re.fullmatch(r"\d+\.\d+.*", version())
 
 
-def test_help_and_version_do_not_import_jax():
-    probe = ("import sys; from flexitube.cli import run\n"
-             "for argv in (['--version'], ['--help'], ['run', '--help'], "
-             "['stability', 'critical', '--help']):\n"
-             "    assert run(argv) == 0\n"
-             "assert 'jax' not in sys.modules, 'jax imported'\n")
+def test_light_commands_do_not_import_jax(tmp_path):
+    """--version, --help, check, plot, view, vtk and the classical stability commands start
+    without JAX (seconds saved at every call)."""
+    case = tmp_path / "hose.toml"
+    case.write_text('[fluid]\nspeed = 1.0\n')
+    out = tmp_path / "r"
+    probe = f"""
+import sys
+sys.path.insert(0, {str(Path(__file__).parent)!r})
+import _fake_results as fake
+from flexitube.case import Case
+from flexitube.case.runner import run_case
+from flexitube.cli import run
+
+run_case(Case.from_toml({str(case)!r}), {str(out)!r},
+         engine=fake.FakeEngine(n_elements=4, t_end=0.2, dt_save=0.02))
+for argv in (["--version"], ["--help"], ["run", "--help"], ["check", {str(case)!r}],
+             ["plot", {str(out)!r}], ["view", {str(out)!r}], ["vtk", {str(out)!r}],
+             ["stability", "critical", "--beta", "0.1", "--u-max", "5", "--json"]):
+    assert run(argv) == 0, argv
+    assert "jax" not in sys.modules, ("jax imported by", argv)
+"""
     p = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                        timeout=120)
-    assert p.returncode == 0, p.stderr
+    assert p.returncode == 0, p.stderr[-2000:]
 
 
 def test_check_echoes_the_file_name_as_typed(tmp_path, monkeypatch, capsys):
