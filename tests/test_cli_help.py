@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import re
 import shlex
 import subprocess
@@ -66,6 +67,9 @@ def test_help_texts_are_sentences():
         for name, text in texts:
             first = (text or "").strip().split("\n\n")[0].strip()
             assert first[:1].isupper() and first.endswith("."), (path, name, first)
+        # later paragraphs are printed with their line breaks: one line each
+        for para in inspect.cleandoc(cmd.help or "").split("\n\n")[1:]:
+            assert "\n" not in para, (path, para)
 
 
 def test_commands_are_listed_in_the_order_of_work(capsys):

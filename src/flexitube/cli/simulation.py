@@ -226,8 +226,8 @@ def check(
 ) -> None:
     """Validate a case file (unknown keys, types, ranges, consistency) and describe it.
 
-    A custom cross-section law is located and checked, never run (run, modes and critical
-    run it)."""
+    A custom cross-section law is located and checked, never run (run, modes, critical do).
+    """
     from flexitube.case import Case
 
     c = Case.from_toml(Path(case), allow_code_outside=allow_code_outside)
