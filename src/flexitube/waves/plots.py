@@ -18,11 +18,59 @@ def _plt():
     return plt
 
 
+#: A profile varying by at most this fraction of its size is drawn as constant
+#: (:func:`is_uniform`). Profiles are computed in double precision (ε ≈ 2.2e-16) by ODE
+#: integration at a relative tolerance of 1e-12 and root finding at 1e-15: a uniform field
+#: comes out with a spread of ε to ~1e-11 of its size (a 1 kPa pressure varying by 7e-12 Pa),
+#: which an auto-scaled axis would draw as a full-height wave. 1e-9 is a hundred times above
+#: the integration tolerance and far below any variation a figure can show (a line width is
+#: ~1e-3 of an axis) or the model resolves.
+UNIFORM_RELATIVE = 1e-9
+
+
+def is_uniform(values, scale: float = 0.0, rel: float = UNIFORM_RELATIVE) -> bool:
+    """Whether ``values`` vary by round-off only: max − min ≤ ``rel`` × max(max |values|,
+    ``scale``), ``scale`` in the units of ``values`` (e.g. the Bernoulli constant, Pa, for a
+    pressure that is zero on average). An exactly constant profile is uniform; one with a
+    non-finite value is not."""
+    v = np.asarray(values, dtype=float)
+    if v.size == 0 or not np.all(np.isfinite(v)):
+        return False
+    return float(np.ptp(v)) <= rel * max(float(np.max(np.abs(v))), abs(float(scale)))
+
+
+def _profile_line(ax, xi, values, *, name: str, symbol: str, unit: str, factor: float = 1.0,
+                  scale: float = 0.0, style: str = "-", colour: str = "C0", label=None,
+                  where=(0.5, 0.5)):
+    """Draw ``values`` (SI) against ξ (m) in ``unit`` (SI value × ``factor``); a profile
+    that :func:`is_uniform` calls uniform is drawn as its mean, flat, with a note saying so."""
+    v = np.asarray(values, dtype=float)
+    if not is_uniform(v, scale):
+        ax.plot(xi, v * factor, style, color=colour, label=label)
+        return False
+    mean = float(np.mean(v))
+    ax.plot(xi, np.full_like(xi, mean * factor), style, color=colour, label=label)
+    half = 0.05 * abs(mean * factor) or 1.0
+    ax.set_ylim(mean * factor - half, mean * factor + half)
+    ax.ticklabel_format(axis="y", useOffset=False)
+    si = {"kPa": "Pa"}.get(unit, unit)
+    spread = float(np.ptp(v))
+    why = f" (its {spread:.2g} {si} variation is round-off)" if spread > 0 else ""
+    ax.text(*where, f"{name} uniform, {symbol} = {mean:.6g} {si}{why}",
+            transform=ax.transAxes, ha="center", va="center", fontsize="small", color=colour,
+            bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
+    return True
+
+
 def plot_profile(profile, path=None, *, title: str | None = None):
-    """Three panels: centre line (m), curvature κ(ξ) (1/m), pressure p(ξ) (kPa) with |uΓ|.
+    """Three panels: centre line (m), curvature κ(ξ) (1/m), pressure p(ξ) (kPa) with |uΓ|
+    (m/s), against ξ (m).
 
     ``profile`` is a :class:`~flexitube.waves.profile.WaveProfile`; writes PNG to ``path``
-    when given. Planar waves show y(x); 3D waves the x–y and x–z projections.
+    when given. Planar waves show y(x); 3D waves the x–y and x–z projections. A curvature,
+    pressure or flow speed that varies by round-off only (:func:`is_uniform`: relative to its
+    size, the pressure also to the Bernoulli constant) is drawn flat at its mean and labelled
+    "uniform" with its value, instead of an auto-scaled axis of noise.
     """
     plt = _plt()
     fig, axes = plt.subplots(3, 1, figsize=(7.0, 8.0), constrained_layout=True)
@@ -44,17 +92,21 @@ def plot_profile(profile, path=None, *, title: str | None = None):
         f"wavelength {profile.wavelength:.4g} m"
     )
     ax = axes[1]
-    ax.plot(profile.xi, profile.curvature, "C0-")
+    _profile_line(ax, profile.xi, profile.curvature, name="curvature", symbol="κ", unit="1/m")
     ax.set_xlabel("ξ (m)")
     ax.set_ylabel("curvature (1/m)")
     ax.grid(alpha=0.3)
     ax = axes[2]
-    ax.plot(profile.xi, profile.pressure / 1e3, "C1-", label="pressure p")
+    bernoulli = float(profile.bernoulli) if np.isfinite(profile.bernoulli) else 0.0
+    _profile_line(ax, profile.xi, profile.pressure, name="pressure", symbol="p", unit="kPa",
+                  factor=1e-3, scale=bernoulli, colour="C1", label="pressure p",
+                  where=(0.5, 0.62))
     ax.set_xlabel("ξ (m)")
     ax.set_ylabel("p (kPa)")
     ax.grid(alpha=0.3)
     ax2 = ax.twinx()
-    ax2.plot(profile.xi, profile.flow_speed, "C2--", label="|uΓ|")
+    _profile_line(ax2, profile.xi, profile.flow_speed, name="flow speed", symbol="|uΓ|", unit="m/s",
+                  style="--", colour="C2", label="|uΓ|", where=(0.5, 0.38))
     ax2.set_ylabel("flow speed |uΓ| (m/s)")
     ax.legend(loc="upper left")
     ax2.legend(loc="upper right")
