@@ -18,19 +18,22 @@ import _fake_results as fake
 from flexitube.case import Case
 from flexitube.case.runner import run_case
 from flexitube.errors import ParameterError
-from flexitube.io.netcdf import load
+from flexitube.io.netcdf import ResultsWriter, load
 from flexitube.viz._viewer_template import TEMPLATE as _TEMPLATE
 from flexitube.viz.animate import animate, frame_indices, playback_indices
 from flexitube.viz.plots import (
     KINDS,
+    drawing_frame,
+    drift_velocity,
     figure,
     plot_snapshots,
     project,
     save_figure,
     snapshot_times,
+    time_labels,
     view_basis,
 )
-from flexitube.viz.viewer import TUBE_RGB, viewer_data, write_viewer
+from flexitube.viz.viewer import TUBE_RGB, grid_step, viewer_data, write_viewer
 
 
 @pytest.fixture(scope="module")
@@ -166,3 +169,138 @@ def test_mp4_without_ffmpeg_is_a_clear_error(results, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # as if not installed
     with pytest.raises(ParameterError, match="^--out: MP4 needs ffmpeg: pip install"):
         animate(load(results), tmp_path / "a.mp4")
+
+
+def _results(path, *, move=None, attrs=None, t_end=2.0, dt=0.02):
+    """A synthetic results file: the fake flutter, its positions mapped by ``move(t, pos)``
+    (m), with extra global attributes (a recorded case, a wave speed)."""
+    path.mkdir(parents=True, exist_ok=True)
+    times = np.arange(0.0, t_end + 0.5 * dt, dt)
+    static = fake.static(12)
+    if move is not None:
+        static["reference_position"] = move(0.0, static["reference_position"])
+    w = ResultsWriter(path / "results.nc", static=static,
+                      attrs={"tube_length": fake.L, "title": "synthetic", **(attrs or {})})
+    for chunk in fake.chunks(times, 12, chunk=20):
+        if move is not None:
+            chunk["position"] = np.stack([move(t, p) for t, p in zip(chunk["time"],
+                                                                     chunk["position"],
+                                                                     strict=True)])
+        w.append(chunk)
+    w.close("completed")
+    return load(path)
+
+
+def _drawn(ax):
+    """(x, y) of every drawn curve of a snapshot axes, m."""
+    return [(ln.get_xdata(), ln.get_ydata()) for ln in ax.get_lines()]
+
+
+def test_comoving_frame_removes_a_uniform_drift(tmp_path):
+    # the material of a travelling wave slides at -8 m/s: 16 m over the run
+    def drift(t, p):
+        return p + np.array([-8.0 * t, 0.0, 0.0])
+
+    ds = _results(tmp_path, move=drift, attrs={"wave_speed_m_s": 8.0})
+    np.testing.assert_allclose(drift_velocity(ds), [-8.0, 0.0, 0.0], atol=1e-9)
+    lab = plot_snapshots(ds, frame="lab")
+    span_lab = np.ptp(np.concatenate([x for x, _ in _drawn(lab)]))
+    ax = plot_snapshots(ds)  # a travelling wave: co-moving by default
+    span = np.ptp(np.concatenate([x for x, _ in _drawn(ax)]))
+    assert span_lab > 10 and span == pytest.approx(fake.L, abs=1e-9)
+    assert "co-moving frame" in ax.get_title() and "8 m/s" in ax.get_title()
+    assert "co-moving" not in lab.get_title()
+    # the drawn curves are the positions less the drift, in the view plane
+    fr = drawing_frame(ds, "comoving")
+    t = ds["time"].values
+    idx = snapshot_times(ds, 8)
+    p = (ds["position"].values + 8.0 * t[:, None, None] * np.array([1.0, 0, 0])) @ fr.basis.T
+    np.testing.assert_allclose(_drawn(ax)[-1][1], p[idx[-1], :, 1], atol=1e-9)
+    # not a wave: the laboratory frame unless asked
+    plain = _results(tmp_path / "plain", move=drift)
+    assert drawing_frame(plain).note == ""
+    assert "co-moving" in drawing_frame(plain, "comoving").note
+
+
+def test_exaggeration_scales_the_displacement_from_the_reference(results):
+    ds = load(results)
+    ax = plot_snapshots(ds, count=4, exaggerate=50)
+    lines = ax.get_lines()
+    assert lines[0].get_label() == "reference shape" and len(lines) == 6
+    ref = ds["reference_position"].values @ view_basis(ds).T
+    p = project(ds)
+    idx = snapshot_times(ds, 4)
+    for line, i in zip(lines[2:], idx, strict=True):
+        np.testing.assert_allclose(line.get_ydata() - ref[:, 1], 50 * (p[i, :, 1] - ref[:, 1]),
+                                   atol=1e-12)
+    np.testing.assert_allclose(lines[0].get_ydata(), ref[:, 1])
+    assert "displacement from the reference shape ×50" in ax.get_title()
+    with pytest.raises(ParameterError, match="^--exaggerate: must be in"):
+        figure(ds, "snapshots", exaggerate=0.0)
+    with pytest.raises(ParameterError, match="^--frame: must be one of auto, lab, comoving"):
+        figure(ds, "snapshots", frame="wave")
+
+
+def test_legend_names_the_time_of_every_curve(results):
+    ds = load(results)
+    ax = plot_snapshots(ds, count=8)
+    lines = ax.get_lines()
+    texts = [x.get_text() for x in ax.get_legend().get_texts()]
+    assert len(texts) == len(lines) == 9 and len(set(texts)) == 9  # the start and 8 snapshots
+    t = ds["time"].values
+    idx = snapshot_times(ds, 8)
+    for text, i in zip(texts[1:], idx, strict=True):
+        assert abs(float(text.split("=")[1].split()[0]) - t[i]) < 0.5 * np.diff(t).min()
+    assert time_labels([12.02, 12.04, 12.06]) == ["t = 12.02 s", "t = 12.04 s", "t = 12.06 s"]
+    assert time_labels([0.0, 0.5, 1.0]) == ["t = 0.0 s", "t = 0.5 s", "t = 1.0 s"]
+
+
+def test_energy_figure_gives_each_energy_its_own_axes(results):
+    ds = load(results)
+    fig = figure(ds, "energy")
+    axes = fig.get_axes()
+    titles = [ax.get_title(loc="left") for ax in axes]
+    # the fake has no gravity: kinetic, elastic, total and the budget error
+    assert len(axes) == 4 and all(len(ax.get_lines()) == 1 for ax in axes)
+    assert titles[0].startswith("kinetic") and titles[1].startswith("elastic")
+    assert titles[3].startswith("energy-budget error")
+    assert all(ax.get_ylabel() == "energy (J)" for ax in axes)
+    np.testing.assert_allclose(axes[1].get_lines()[0].get_ydata(), ds["energy_elastic"].values)
+    budget = (ds["energy_total"] - ds["energy_inflow_work"] - ds["energy_load_work"]
+              + ds["energy_dissipated"]).values
+    np.testing.assert_allclose(axes[3].get_lines()[0].get_ydata(), budget - budget[0])
+
+
+GRAVITY_CASE = '[loads]\ngravity = [0.0, 0.0, -9.81]\n'
+
+
+def test_gravity_points_down_the_page(tmp_path):
+    # a hose hanging from the origin along -z, swinging in x (the fake flutter turned down)
+    def hang(t, p):
+        return np.stack([p[:, 1], 0 * p[:, 0], -p[:, 0]], axis=1)
+
+    ds = _results(tmp_path, move=hang, attrs={"case_resolved": GRAVITY_CASE})
+    fr = drawing_frame(ds)
+    np.testing.assert_allclose(fr.basis @ np.array([0.0, 0.0, -1.0]), [0, -1, 0], atol=1e-12)
+    np.testing.assert_allclose(np.abs(fr.basis[0]), [1, 0, 0], atol=1e-9)  # swing plane
+    ax = plot_snapshots(ds)
+    for _, y in _drawn(ax):
+        assert y[0] == pytest.approx(0.0) and y[-1] == pytest.approx(-fake.L)  # hangs down
+    assert "gravity" in ax.get_title() and ax.get_ylabel() == "vertical, up (m)"
+    # without gravity the same run is drawn in its own plane, tube axis along the page
+    flat = drawing_frame(_results(tmp_path / "g0", move=hang))
+    np.testing.assert_allclose(np.abs(flat.basis[0]), [0, 0, 1], atol=1e-9)
+    # a horizontal tube under gravity is seen from the side, running to the right
+    side = drawing_frame(_results(tmp_path / "h", attrs={"case_resolved": GRAVITY_CASE}))
+    np.testing.assert_allclose(side.basis[1], [0, 0, 1], atol=1e-12)
+    assert side.basis[0, 0] > 0.999  # along the tube (tilted by its flutter's 0.1 m in y)
+
+
+def test_viewer_grid_spacing_is_round_and_stated(results, tmp_path):
+    assert [grid_step(x) for x in (1.0, 0.32, 17.0, 3e-3)] == pytest.approx(
+        [0.1, 0.05, 2.0, 5e-4])
+    ds = load(results)
+    data = viewer_data(ds, 20)
+    assert data["grid_step"] == pytest.approx(0.1) and data["grid_label"] == "grid 0.1 m"
+    page = write_viewer(ds, tmp_path / "view.html", max_frames=20).read_text()
+    assert "D.grid_step" in page and '"grid_label": "grid 0.1 m"' in page

@@ -105,3 +105,29 @@ def test_cli_never_prints_a_non_finite_wave():
     # a finite but absurd speed overflows float64 in the wave's load: exit 1, not inf/NaN output
     code, out = _run(["a", "--speed", "1e300"])
     assert code == 1 and "inf" not in out and "nan" not in out
+
+
+def test_round_off_profile_is_drawn_flat_and_said_uniform():
+    import dataclasses
+
+    from flexitube.waves.plots import is_uniform, plot_profile
+
+    w = elastica_wave(
+        hose_tube(area_law="constant"), speed=5.0, amplitude=1.0, wavelength=0.5, flow_speed=2.0,
+        pressure=1000.0,
+    )
+    p = w.profile(n=33)
+    noise = 1e-14 * np.sin(np.arange(33.0))  # round-off of a uniform 1 kPa
+    flat = dataclasses.replace(p, pressure=1000.0 + 1000.0 * noise)
+    assert is_uniform(flat.pressure) and not is_uniform(1000.0 * (1 + 1e-6 * np.arange(3)))
+    assert is_uniform(1e-14 * np.arange(3), scale=2000.0)  # zero mean: the Bernoulli constant
+    assert not is_uniform([0.0, np.nan])
+    ax = plot_profile(flat).axes[2]
+    y = ax.get_lines()[0].get_ydata()
+    assert np.ptp(y) == 0 and y[0] == pytest.approx(1.0)  # kPa, drawn flat
+    texts = [t.get_text() for t in ax.texts]
+    assert any(t.startswith("pressure uniform, p = 1000 Pa") for t in texts), texts
+    wavy = dataclasses.replace(p, pressure=1000.0 + 10.0 * np.sin(p.xi))
+    ax = plot_profile(wavy).axes[2]
+    np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), wavy.pressure / 1e3)
+    assert not ax.texts

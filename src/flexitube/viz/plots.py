@@ -254,6 +254,9 @@ def project(ds, basis=None) -> np.ndarray:
 
 #: ``frame`` values of :func:`drawing_frame` (``flexitube plot/animate --frame``)
 FRAMES = ("auto", "lab", "comoving")
+#: the largest ``exaggerate`` factor: enough to show a micrometre on a metre-sized picture,
+#: far from overflowing the drawn coordinates
+MAX_EXAGGERATION = 1e6
 
 
 def _case_table(ds) -> dict:
@@ -292,8 +295,10 @@ def is_travelling_wave(ds) -> bool:
 
 
 def drift_velocity(ds) -> np.ndarray:
-    """The material's uniform drift (m/s, laboratory frame): the least-squares slope over time
-    of the mean position of the centre line's nodes (saved states with finite positions).
+    """The material's uniform drift along the tube (m/s, laboratory frame): the least-squares
+    slope over time of the mean position of the centre line's nodes (saved states with finite
+    positions), projected on the tube's reference axis (:func:`view_basis`), so that a
+    sideways motion of the tube as a whole stays in the picture.
 
     For an exact travelling wave r(s, t) = R(s − ct) this is −c D/Λ (D the wave's period
     vector, Λ its reference length), exactly: the wave speed c is relative to the material and
@@ -306,7 +311,9 @@ def drift_velocity(ds) -> np.ndarray:
     if ok.sum() < 2 or np.ptp(t[ok]) <= 0:
         return np.zeros(3)
     tc = t[ok] - t[ok].mean()
-    return (tc @ (centre[ok] - centre[ok].mean(axis=0))) / (tc @ tc)
+    v = (tc @ (centre[ok] - centre[ok].mean(axis=0))) / (tc @ tc)
+    axis = view_basis(ds)[0]
+    return (v @ axis) * axis
 
 
 @dataclasses.dataclass(frozen=True)
@@ -386,14 +393,15 @@ def _gravity_basis(ds, up: np.ndarray, drift: np.ndarray) -> np.ndarray:
 
 def check_frame(frame: str, exaggerate: float) -> None:
     """Raise a :class:`~flexitube.errors.ParameterError` naming ``--frame`` or
-    ``--exaggerate`` unless ``frame`` is one of :data:`FRAMES` and ``exaggerate`` a finite
-    positive factor (dimensionless)."""
+    ``--exaggerate`` unless ``frame`` is one of :data:`FRAMES` and ``exaggerate`` a factor
+    (dimensionless) in (0, :data:`MAX_EXAGGERATION`]."""
     from flexitube.errors import ParameterError
 
     if frame not in FRAMES:
         raise ParameterError("--frame", f"must be one of {', '.join(FRAMES)}", frame)
-    if not (np.isfinite(exaggerate) and exaggerate > 0):
-        raise ParameterError("--exaggerate", "must be a finite number > 0", exaggerate)
+    if not (np.isfinite(exaggerate) and 0 < exaggerate <= MAX_EXAGGERATION):
+        raise ParameterError("--exaggerate", f"must be in (0, {MAX_EXAGGERATION:g}]",
+                             exaggerate)
 
 
 def drawing_frame(ds, frame: str = "auto", exaggerate: float = 1.0) -> DrawingFrame:
