@@ -26,6 +26,11 @@ ORDER = ("garden_hose_flutter", "collapsing_hose", "hanging_hose", "pinned_pipe_
 #: the second figure that tells each story best (the first is always the snapshots)
 SECOND_FIGURE = {"travelling_wave": "spacetime", "ring_with_flow": "energy"}
 
+#: displacement factor of the snapshots and the animation where the motion is too small to
+#: see (the ring's 3 mm ovalling); the figures say so. The hanging hose is drawn with gravity
+#: down the page and the travelling wave in its co-moving frame without being asked.
+EXAGGERATE = {"ring_with_flow": 50.0}
+
 
 def _case(path: Path, fast: bool):
     from flexitube.case import Case
@@ -66,12 +71,14 @@ def run_example(path: Path, *, fast: bool, force: bool) -> dict:
         run_case(case, out)
     ds = load(out)
     second = SECOND_FIGURE.get(name, "tip")
+    k = EXAGGERATE.get(name, 1.0)
     pics = {
-        "snapshots": save_figure(ds, GALLERY / f"{name}_snapshots.png", "snapshots", dpi=80),
+        "snapshots": save_figure(ds, GALLERY / f"{name}_snapshots.png", "snapshots", dpi=80,
+                                 exaggerate=k),
         second: save_figure(ds, GALLERY / f"{name}_{second}.png", second, dpi=80),
         # the last two seconds in real time: what the motion has become
         "animation": animate(ds, GALLERY / f"{name}.gif", fps=20, max_frames=60, dpi=60,
-                             start=float(ds["time"].values[-1]) - 2.0),
+                             start=float(ds["time"].values[-1]) - 2.0, exaggerate=k),
     }
     return {"name": name, "case": case, "summary": ds.attrs.get("summary", ""),
             "pictures": pics, "states": ds.sizes["time"]}

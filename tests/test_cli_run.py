@@ -192,6 +192,19 @@ def test_results_commands(case_file, tmp_path, fake_engine, capsys):
         "got 'pressure'")
     assert run(["animate", str(out), "-o", str(tmp_path / "a.avi")]) == 2
     assert run(["view", str(tmp_path / "nowhere")]) == 2
+    # the drawing frame's options: checked before any work, one line naming the option
+    assert run(["plot", str(out), "-w", "snapshots", "--frame", "comoving", "--exaggerate",
+                "20", "-o", str(tmp_path / "s.png")]) == 0
+    assert run(["animate", str(out), "--frames", "3", "--frame", "lab", "--exaggerate", "5",
+                "-o", str(tmp_path / "x.gif")]) == 0
+    capsys.readouterr()
+    for command in ("plot", "animate"):
+        assert run([command, str(out), "--frame", "wave"]) == 2
+        assert capsys.readouterr().err.strip() == (
+            "flexitube: error: --frame: must be one of auto, lab, comoving, got 'wave'")
+        assert run([command, str(out), "--exaggerate", "nan"]) == 2
+        assert capsys.readouterr().err.strip().startswith(
+            "flexitube: error: --exaggerate: must be in (0, 1e+06]")
 
 
 def test_plot_while_the_run_is_still_writing(tmp_path):
