@@ -122,12 +122,18 @@ def test_round_off_profile_is_drawn_flat_and_said_uniform():
     assert is_uniform(flat.pressure) and not is_uniform(1000.0 * (1 + 1e-6 * np.arange(3)))
     assert is_uniform(1e-14 * np.arange(3), scale=2000.0)  # zero mean: the Bernoulli constant
     assert not is_uniform([0.0, np.nan])
-    ax = plot_profile(flat).axes[2]
+    import matplotlib.pyplot as plt
+
+    fig = plot_profile(flat)
+    ax = fig.axes[2]
+    plt.close(fig)
     y = ax.get_lines()[0].get_ydata()
     assert np.ptp(y) == 0 and y[0] == pytest.approx(1.0)  # kPa, drawn flat
     texts = [t.get_text() for t in ax.texts]
     assert any(t.startswith("pressure uniform, p = 1000 Pa") for t in texts), texts
     wavy = dataclasses.replace(p, pressure=1000.0 + 10.0 * np.sin(p.xi))
-    ax = plot_profile(wavy).axes[2]
+    fig = plot_profile(wavy)
+    ax = fig.axes[2]
+    plt.close(fig)
     np.testing.assert_allclose(ax.get_lines()[0].get_ydata(), wavy.pressure / 1e3)
     assert not ax.texts

@@ -511,12 +511,13 @@ def figure(ds, what: str = "tip", *, frame: str = "auto", exaggerate: float = 1.
         raise ParameterError("--what", f"must be one of {', '.join(KINDS)}", what)
     if ds.sizes.get("time", 0) == 0:
         raise ParameterError("RESULTS", "the results file holds no saved states yet")
-    fr = drawing_frame(ds, frame, exaggerate)  # checks the options for every kind
+    check_frame(frame, exaggerate)  # for every kind: a wrong option is never ignored
     if what == "energy":
         return plot_energy_panels(ds)[0]
     fig = Figure(figsize=(8, 4.5), layout="constrained")
     FigureCanvasAgg(fig)
     if what == "snapshots":
+        fr = drawing_frame(ds, frame, exaggerate)
         p = fr.positions(ds)
         out_of_plane = np.nanmax(np.abs(p[..., 2] - p[0, :, 2]))
         in_plane = np.nanmax(np.abs(p[..., 1] - p[0, :, 1])) or 1.0
