@@ -438,7 +438,7 @@ class ModesResult:
     :func:`_kind`), ``plane`` (bending and shear: the laboratory axis "x", "y" or "z" the
     tube moves along, "d2"/"d3" a section axis of the equilibrium, "mixed"; a degenerate
     pair lists both, "y, z"; None for torsion and axial), ``multiplicity`` (how many
-    eigenvalues share it to round-off, :func:`_same_eigenvalue`), ``numbers`` (the place of
+    eigenvalues share it to round-off, :func:`_merge_tolerance`), ``numbers`` (the place of
     each in the list that ``initial.mode`` counts, 1 = the least stable), ``resolved``;
     ordered by kind (:data:`MODE_KINDS`), growing modes first, then by frequency. ``stable``;
     ``verdict`` (one line). ``shapes`` (not in :meth:`to_dict`): per row the mode shape that
@@ -548,13 +548,14 @@ def _node_tangents(sys, state) -> np.ndarray:
     return t / np.linalg.norm(t, axis=1, keepdims=True)
 
 
-def _motion(sys, state, dr, dtheta) -> str:
+def _motion(sys, state, dr, dtheta, tangents=None) -> str:
     """What a mode moves: "torsion" (the nodes stay put, |Δr| < 1e-6 L |Δθ|), "axial" (90 %
-    of Σ|Δr|² along the local tangent of the equilibrium) or "lateral"."""
+    of Σ|Δr|² along the local tangent of the equilibrium) or "lateral". ``tangents``:
+    :func:`_node_tangents`, if already computed."""
     L = float(sys.length)
     if np.abs(dr).max() <= 1e-6 * L * np.abs(dtheta).max():
         return "torsion"
-    t = _node_tangents(sys, state)
+    t = _node_tangents(sys, state) if tangents is None else tangents
     along = np.sum(np.abs(np.einsum("ij,ij->i", dr, t)) ** 2)
     return "axial" if along > 0.9 * np.sum(np.abs(dr) ** 2) else "lateral"
 
@@ -563,96 +564,103 @@ def _motion(sys, state, dr, dtheta) -> str:
 MODE_KINDS = ("bending", "torsion", "axial", "shear")
 
 
-def _element_frames(state) -> np.ndarray:
-    """Λ of each element of the equilibrium (N, 3, 3), columns the section axes d1 (the
-    tangent), d2, d3 in the simulator's frame."""
-    from flexitube.model.rotations import quat_to_matrix
+@dataclasses.dataclass(frozen=True)
+class _Geometry:
+    """What the classification of modes needs of the equilibrium, computed once (simulator
+    frame): ``t_node`` (n_nodes, 3) node tangents, ``frames`` (N, 3, 3) element frames Λ
+    (columns d1, d2, d3), ``t_element`` (N, 3) element tangents, ``ds`` (N, 1) element
+    lengths (m), ``d2``, ``d3`` (n_nodes, 3) section axes at the nodes (the mean of the
+    adjacent elements' axes, made orthogonal to the node tangent)."""
 
-    return np.asarray(quat_to_matrix(np.asarray(state.config.q, dtype=float)), dtype=float)
+    sys: object
+    t_node: np.ndarray
+    frames: np.ndarray
+    t_element: np.ndarray
+    ds: np.ndarray
+    d2: np.ndarray
+    d3: np.ndarray
+
+    @classmethod
+    def of(cls, sys, state) -> _Geometry:
+        from flexitube.model.rotations import quat_to_matrix
+
+        r = np.asarray(state.config.r, dtype=float)
+        frames = np.asarray(quat_to_matrix(np.asarray(state.config.q, dtype=float)),
+                            dtype=float)
+        dx = cls.differences(sys, r)
+        if sys.topology == "periodic":
+            dx[-1] += np.asarray(sys.period_vector)
+        ds = np.linalg.norm(dx, axis=1, keepdims=True)
+        t = _node_tangents(sys, state)
+        N, nn = sys.n_elements, sys.n_nodes
+        axes = []
+        for col in (1, 2):
+            d = frames[:, :, col]
+            acc = np.zeros((nn, 3))
+            acc[:N] += d
+            if sys.cyclic:
+                acc += np.roll(d, 1, axis=0)[:nn]
+            else:
+                acc[1:] += d
+            acc -= np.einsum("ij,ij->i", acc, t)[:, None] * t
+            axes.append(acc / np.linalg.norm(acc, axis=1, keepdims=True))
+        return cls(sys, t, frames, dx / ds, ds, axes[0], axes[1])
+
+    @staticmethod
+    def differences(sys, x) -> np.ndarray:
+        """x[i+1] − x[i] over the elements of node values x (n_nodes, 3), the last element
+        of a ring or periodic tube closing on node 0."""
+        x = np.asarray(x)
+        return (np.roll(x, -1, axis=0) - x)[: sys.n_elements]
 
 
-def _element_ends(sys, state, x):
-    """Differences x[i+1] − x[i] over the elements of node values x (n_nodes, 3), the last
-    element of a ring or periodic tube closing on node 0 (the period added to positions
-    when ``x`` is the equilibrium's positions, ``None`` otherwise)."""
-    x = np.asarray(x)
-    nxt = np.roll(x, -1, axis=0)[: sys.n_elements]
-    return nxt - x[: sys.n_elements]
-
-
-def _kind(sys, state, dr, dtheta) -> str:
+def _kind(geo: _Geometry, state, dr, dtheta) -> str:
     """The kind of a mode (node displacements ``dr`` (n_nodes, 3), element rotations
-    ``dtheta`` (N, 3, body frame: Λ = Λ_eq exp(θ̂)), complex):
+    ``dtheta`` (N, 3, body frame: Λ = Λ_eq exp(θ̂)), complex; ``geo`` of the equilibrium
+    ``state``):
 
     * "torsion": the nodes stay put, the sections turn about the tangent (:func:`_motion`);
     * "axial": the nodes move along the tangent (stretch, with the fluid column);
     * "bending" or "shear", the nodes move sideways: the linearised strain of an element,
-      δΓ = Λᵀ(δr_s) − θ × Γ (model.md: Γ = Λᵀ r_s), has a lateral part, the shear strain,
-      and the lateral part of δr_s is the change of slope. In bending the sections follow the
-      slope (Euler–Bernoulli limit: the shear strain is a small fraction of the slope); a
-      shear mode (Timoshenko's second spectrum, above the cut-off √(κGA/ρI)) turns the
-      sections against the slope. "shear" when Σ|shear strain|² > Σ|slope change|² over
-      the elements, "bending" otherwise.
+      Λ δΓ = δr_s − φ × r_s (model.md: Γ = Λᵀ r_s; φ = Λ θ the rotation in the frame of
+      r), has a lateral part, the shear strain, and the lateral part of δr_s is the change
+      of slope. In bending the sections follow the slope (Euler–Bernoulli limit: the shear
+      strain is a small fraction of the slope); a shear mode (Timoshenko's second
+      spectrum, above the cut-off √(κGA/ρI)) turns the sections against the slope.
+      "shear" when Σ|shear strain|² > Σ|slope change|² over the elements, else "bending".
     """
-    motion = _motion(sys, state, dr, dtheta)
+    motion = _motion(geo.sys, state, dr, dtheta, geo.t_node)
     if motion != "lateral":
         return motion
-    r = np.asarray(state.config.r, dtype=float)
-    dx = _element_ends(sys, state, r)
-    if sys.topology == "periodic":
-        dx[-1] += np.asarray(sys.period_vector)
-    ds = np.linalg.norm(dx, axis=1, keepdims=True)
-    t = dx / ds
-    slope = _element_ends(sys, state, dr) / ds  # δ(r_s), lab (simulator) frame
-    if not sys.cyclic:
-        slope = slope[: sys.n_elements]
-    phi = np.einsum("eab,eb->ea", _element_frames(state), dtheta)  # rotations, same frame
+    t = geo.t_element
+    slope = geo.differences(geo.sys, dr) / geo.ds  # δ(r_s)
+    phi = np.einsum("eab,eb->ea", geo.frames, dtheta)
     strain = slope - np.cross(phi, t)  # Λ δΓ
     lateral = lambda v: v - np.einsum("ei,ei->e", v, t)[:, None] * t  # noqa: E731
     shear = np.sum(np.abs(lateral(strain)) ** 2)
     return "shear" if shear > np.sum(np.abs(lateral(slope)) ** 2) else "bending"
 
 
-def _section_axes_at_nodes(sys, state) -> tuple[np.ndarray, np.ndarray]:
-    """The section axes d2, d3 of the equilibrium at the nodes (n_nodes, 3 each, simulator
-    frame): the mean of the adjacent elements' axes, made orthogonal to the node tangent."""
-    frames = _element_frames(state)
-    N, nn = sys.n_elements, sys.n_nodes
-    t = _node_tangents(sys, state)
-    out = []
-    for col in (1, 2):
-        d = frames[:, :, col]
-        acc = np.zeros((nn, 3))
-        acc[:N] += d
-        if sys.cyclic:
-            acc += np.roll(d, 1, axis=0)[:nn]
-        else:
-            acc[1:] += d
-        acc -= np.einsum("ij,ij->i", acc, t)[:, None] * t
-        out.append(acc / np.linalg.norm(acc, axis=1, keepdims=True))
-    return out[0], out[1]
-
-
-def _plane(sys, state, place: Placement, dr) -> str:
+def _plane(geo: _Geometry, place: Placement, dr) -> str:
     """The direction a bending or shear mode moves the tube in: the laboratory axis "x",
     "y" or "z" that carries 90 % of Σ|lateral Δr|², else the section axis "d2" or "d3" of
     the equilibrium (a curved tube) that does, else "mixed"."""
-    t = _node_tangents(sys, state)
+    t = geo.t_node
     lat = dr - np.einsum("ij,ij->i", dr, t)[:, None] * t
     total = np.sum(np.abs(lat) ** 2)
     lab = np.sum(np.abs(lat @ place.R.T) ** 2, axis=0)
     if lab.max() >= 0.9 * total:
         return "xyz"[int(np.argmax(lab))]
-    d2, d3 = _section_axes_at_nodes(sys, state)
-    local = [np.sum(np.abs(np.einsum("ij,ij->i", lat, d)) ** 2) for d in (d2, d3)]
+    local = [np.sum(np.abs(np.einsum("ij,ij->i", lat, d)) ** 2) for d in (geo.d2, geo.d3)]
     if max(local) >= 0.9 * total:
         return ("d2", "d3")[int(np.argmax(local))]
     return "mixed"
 
 
-def _same_eigenvalue(a: complex, b: complex, scale: float) -> bool:
-    """Whether the eigenvalues ``a`` and ``b`` (1/s) are one eigenvalue to round-off:
-    |a − b| ≤ 1e-7 |a| + 1e-10 ``scale`` (``scale``: the largest |λ| of the spectrum).
+def _merge_tolerance(lam: complex, scale: float) -> float:
+    """How close (1/s) another eigenvalue must be to ``lam`` (1/s) to be the same one to
+    round-off (a degenerate pair, one row of multiplicity 2): 1e-7 |λ| + 1e-10 ``scale``
+    (``scale``: the largest |λ| of the spectrum).
 
     Why these numbers: the two bending planes of an isotropic straight tube are mirror
     blocks of one problem; solved separately their eigenvalues agree to the round-off of a
@@ -662,34 +670,37 @@ def _same_eigenvalue(a: complex, b: complex, scale: float) -> bool:
     1e-3 on 100 elements), so no physically distinct pair is merged. The floor, 1e-10 of the
     largest |λ|, is the round-off of eigenvalues near zero (rigid-body motions), which is set
     by the size of the matrices, not by the eigenvalue itself."""
-    return abs(a - b) <= 1e-7 * abs(a) + 1e-10 * scale
+    return 1e-7 * abs(lam) + 1e-10 * scale
 
 
-def _shape_of(sys, state, place: Placement, kind: str, dr, dtheta, amplitude: float,
+def _shape_of(geo: _Geometry, place: Placement, kind: str, dr, dtheta, amplitude: float,
               outer_radius: float) -> dict:
     """The shape of a mode as drawn: ``s`` (m, node arc length; element mid-points for
     torsion), ``value`` (the mode at the phase of its largest excursion) and ``envelope``
     (its modulus along s; the two differ where a complex mode travels), ``quantity``,
-    ``unit``. Bending and shear: the displacement (m) along the section axis (d2 or d3 of
-    the equilibrium, in the laboratory frame) that carries most of it; axial: the
-    displacement along the tangent (m); torsion: the twist angle (rad). Scaled to the
-    largest wall displacement ``amplitude`` (m): the largest node displacement, or for
-    torsion the outer radius times the largest twist (``outer_radius``, m)."""
+    ``unit``. Bending and shear: the displacement (m) along the section axis d2 or d3 of
+    the equilibrium that carries most of it (named by its laboratory axis where it keeps
+    one, as on a straight tube); axial: the displacement along the tangent (m); torsion:
+    the twist angle (rad). Scaled to the largest wall displacement ``amplitude`` (m): the
+    largest node displacement, or for torsion the outer radius ``outer_radius`` (m) times
+    the largest twist."""
+    sys = geo.sys
     s = np.asarray(sys.s_node(), dtype=float)
     if kind == "torsion":
         w = dtheta[:, 0]
         s = 0.5 * (s[: sys.n_elements] + np.append(s[1:], float(sys.length))[: sys.n_elements])
         quantity, unit, scale = "twist angle", "rad", amplitude / outer_radius
     elif kind == "axial":
-        w = np.einsum("ij,ij->i", dr, _node_tangents(sys, state))
+        w = np.einsum("ij,ij->i", dr, geo.t_node)
         quantity, unit, scale = "axial displacement", "m", amplitude
     else:
-        d2, d3 = _section_axes_at_nodes(sys, state)
-        w2, w3 = (np.einsum("ij,ij->i", dr, d) for d in (d2, d3))
-        w, axis = (w2, d2) if np.sum(np.abs(w2) ** 2) >= np.sum(np.abs(w3) ** 2) else (w3, d3)
-        direction = place.R @ axis[int(np.argmax(np.abs(w)))]
-        name = ("x", "y", "z")[int(np.argmax(np.abs(direction)))]
-        quantity, unit, scale = f"lateral displacement ({name})", "m", amplitude
+        w2, w3 = (np.einsum("ij,ij->i", dr, d) for d in (geo.d2, geo.d3))
+        big = np.sum(np.abs(w2) ** 2) >= np.sum(np.abs(w3) ** 2)
+        w, axis, local = (w2, geo.d2, "d2") if big else (w3, geo.d3, "d3")
+        lab = np.abs(axis @ place.R.T)  # the section axis in the laboratory frame
+        c = int(np.argmax(lab[int(np.argmax(np.abs(w)))]))
+        name = "xyz"[c] if np.all(lab[:, c] > 0.99) else local
+        quantity, unit, scale = f"lateral displacement along {name}", "m", amplitude
     phases = np.exp(1j * np.linspace(0.0, np.pi, 180, endpoint=False))
     best = phases[int(np.argmax([np.max(np.abs((p * w).real)) for p in phases]))]
     value = (best * w).real
@@ -750,7 +761,7 @@ def linear_modes(case: Case, *, count: int | None = None,
 
     Each eigenvalue λ (1/s) with Im λ ≥ 0 (the conjugate is the same real motion) is given
     its kind (:func:`_kind`: bending, torsion, axial, shear); eigenvalues of one kind equal
-    to round-off (:func:`_same_eigenvalue`: the two bending planes of an isotropic straight
+    to round-off (:func:`_merge_tolerance`: the two bending planes of an isotropic straight
     tube) are one row with their ``multiplicity``. ``count`` (default ``modes.count``) rows
     are reported, chosen by :func:`_select`: the least stable and every growing mode, then
     the lowest of each kind in turn; ``kind`` (one of :data:`MODE_KINDS`) keeps only that
@@ -766,18 +777,25 @@ def linear_modes(case: Case, *, count: int | None = None,
     state, lin, lam, shapes = _spectrum(case, sys)
     scale = float(np.max(np.abs(lam))) if len(lam) else 1.0
     groups = []  # rows with their members' indices, in the order of lam (least stable first)
+    geo = _Geometry.of(sys, state)
+    known = {k: ([], np.zeros(len(lam), complex)) for k in MODE_KINDS}  # groups by kind
     for j, value in enumerate(lam):
         dr, dtheta = _unflatten(sys, lin, shapes[:, j])
-        k = _kind(sys, state, dr, dtheta)
-        plane = _plane(sys, state, place, dr) if k in ("bending", "shear") else None
-        for g in groups:
-            if g["kind"] == k and (_same_eigenvalue(value, g["lam"], scale)
-                                   or _same_eigenvalue(np.conj(value), g["lam"], scale)):
-                g["members"].append(j)
-                if plane is not None and plane not in g["planes"]:
-                    g["planes"].append(plane)
-                break
+        k = _kind(geo, state, dr, dtheta)
+        plane = _plane(geo, place, dr) if k in ("bending", "shear") else None
+        index, values = known[k]
+        tol = _merge_tolerance(value, scale)
+        near = np.flatnonzero(np.abs(values[: len(index)] - value) <= tol)
+        if not len(near) and abs(value.imag) <= tol:  # the conjugate of a real eigenvalue
+            near = np.flatnonzero(np.abs(values[: len(index)] - np.conj(value)) <= tol)
+        if len(near):
+            g = groups[index[near[0]]]
+            g["members"].append(j)
+            if plane is not None and plane not in g["planes"]:
+                g["planes"].append(plane)
         else:
+            values[len(index)] = value
+            index.append(len(groups))
             groups.append({"kind": k, "lam": value, "members": [j],
                            "planes": [] if plane is None else [plane]})
     rows = []
@@ -805,7 +823,7 @@ def linear_modes(case: Case, *, count: int | None = None,
     for i in chosen:
         j = groups[i]["members"][0]
         dr, dtheta = _unflatten(sys, lin, shapes[:, j])
-        shape_rows.append(_shape_of(sys, state, place, rows[i]["kind"], dr, dtheta, amplitude,
+        shape_rows.append(_shape_of(geo, place, rows[i]["kind"], dr, dtheta, amplitude,
                                     float(case.tube.outer_radius)))
     rows = [rows[i] for i in chosen]
     # the verdict: the modes in the band the grid resolves (docs/theory/discretisation.md §9)
