@@ -200,6 +200,17 @@ def available_memory() -> float | None:
     return None
 
 
+def resolved_text(case: Case) -> str:
+    """The resolved case (every key) as TOML, headed by the command-line overrides applied
+    to the file, if any, as comments (``resolved.toml`` of a results directory)."""
+    head = ""
+    if case.overrides:
+        source = case.path.name if case.path is not None else "the case"
+        head = (f"# {source} with the overrides\n"
+                + "".join(f"#   --set {item}\n" for item in case.overrides) + "\n")
+    return head + case.to_toml()
+
+
 def check_memory(case: Case) -> None:
     """Refuse (one line, discretisation.elements) a run whose estimated peak memory
     (:data:`MEMORY_BASE` + :data:`MEMORY_PER_ELEMENT` × N) exceeds what is available."""
@@ -238,11 +249,12 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
     if engine is None:
         check_memory(case)
     (directory / "case.toml").write_text(case.text, encoding="utf-8")
-    (directory / "resolved.toml").write_text(case.to_toml(), encoding="utf-8")
+    (directory / "resolved.toml").write_text(resolved_text(case), encoding="utf-8")
     if engine is None:
         engine = default_engine(case)
     start = _time.perf_counter()
-    attrs = {**case_attributes(case), **engine.attrs}
+    attrs = {**case_attributes(case), **engine.attrs,
+             "case_overrides": "\n".join(case.overrides)}
     path = directory / RESULTS_FILE
     writer = ResultsWriter(path, static=engine.static, attrs=attrs, fields=case.output.fields)
     vtk = None
@@ -300,14 +312,32 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
                      vtk=None if vtk is None else vtk.pvd)
 
 
-def simulate(case, out=None, *, progress: Callable[[float, float], None] | None = None):
+def simulate(case, out=None, *,
+             progress: bool | Callable[[float, float], None] | None = True):
     """Run a case (a :class:`Case`, a TOML path or a dict) and return its results Dataset.
 
     Writes the results directory like ``flexitube run`` (``out`` or the case's default) and
     returns :func:`flexitube.io.load` of it: an ``xarray.Dataset`` with SI variables
     (position in m, time in s, …) and the run summary in ``ds.attrs["summary"]``.
+
+    ``progress=True`` (default) reports on standard error like ``flexitube run``: set-up,
+    the compile of the time loop as its own timed phase, then a live bar of the simulated
+    time in a terminal or notebook, plain lines elsewhere
+    (:class:`flexitube.progress.RunProgress`); ``False``/``None``: silent; a callable is
+    called as ``progress(t, t_end)`` (s) after every saved chunk.
     """
     from flexitube.io.netcdf import load
 
-    result = run_case(case, out, progress=progress)
+    if progress is True:
+        from flexitube.progress import RunProgress
+
+        case = as_case(case)
+        with RunProgress(case.name) as reporter:
+            reporter.message(f"simulating {case.name}: setting up …")
+            result = run_case(case, out, progress=reporter.update,
+                              on_compile=reporter.compile)
+        reporter.message(f"{result.status}: {result.results} "
+                         f"({result.saved_states} states, {result.wall_time:.1f} s)")
+    else:
+        result = run_case(case, out, progress=progress or None)
     return load(result.results)

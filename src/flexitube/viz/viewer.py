@@ -3,8 +3,9 @@
 One HTML file with everything inline (data as base64 Float32 arrays, a small hand-written
 canvas renderer, CSS): it opens from disk with no network. It shows the tube in 3D as a
 shaded tube (depth-sorted segments with perspective), a time slider, play/pause and speed,
-the run summary, and the camera turns with the mouse (drag), zooms (wheel) and resets
-(double click). Keyboard: space = play/pause, ←/→ = step.
+the run summary, a floor grid of stated spacing (:func:`grid_step`), and the camera turns
+with the mouse (drag), zooms (wheel) and resets (double click). Keyboard: space = play/pause,
+←/→ = step.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import base64
 import html
 import json
+import math
 import re
 from pathlib import Path
 
@@ -28,8 +30,37 @@ def _b64(arr) -> str:
     return base64.b64encode(np.ascontiguousarray(arr, dtype="<f4").tobytes()).decode("ascii")
 
 
+def time_decimals(t) -> int:
+    """Decimals that show the saved times ``t`` (s) as the save interval's multiples, without
+    floating-point noise (2.7999999999999 s): those of the interval's significant digits,
+    at most three of them (0.02 s → 2, 0.025 s → 3, 0.5 s → 1, 2 s → 0, 1/3 s → 3)."""
+    steps = np.diff(np.asarray(t, dtype=float))
+    steps = steps[steps > 0]
+    if len(steps) == 0:
+        return 3
+    dt = float(np.median(steps))
+    # the decimal of the interval's leading digit (0.09999999 s counts as 0.1 s)
+    lead = max(0, -math.floor(math.log10(dt) + 1e-6))
+    for d in range(lead, lead + 3):
+        if abs(round(dt, d) - dt) <= 1e-6 * dt:
+            return d
+    return lead + 2
+
+
+def grid_step(size: float, lines: int = 8) -> float:
+    """Spacing (m) of the viewer's floor grid for a scene ``size`` m across: the number
+    1, 2 or 5 × 10^k nearest to ``size / lines`` (geometrically), so the grid has about
+    ``lines`` lines each way and its spacing reads as a round number ("grid 0.1 m")."""
+    target = max(float(size), 1e-9) / lines
+    decade = 10.0 ** np.floor(np.log10(target))
+    steps = np.array([1.0, 2.0, 5.0, 10.0]) * decade
+    return float(steps[np.argmin(np.abs(np.log(steps / target)))])
+
+
 def viewer_data(ds, max_frames: int = 300) -> dict:
-    """The JSON-able payload of the viewer: frames (positions, m), times (s), radii (m)."""
+    """The JSON-able payload of the viewer: frames (positions, m), times (s, rounded to
+    ``time_decimals`` decimals, as the page shows them), radii (m), and the floor grid's
+    spacing (m, :func:`grid_step` of the scene's size) with its label."""
     from flexitube.viz.animate import frame_indices
 
     pos = ds["position"].values
@@ -48,6 +79,10 @@ def viewer_data(ds, max_frames: int = 300) -> dict:
         radius = np.full((len(idx), n_nodes), r0)
     # a thin tube would vanish on screen: draw it at least 0.6 % of its length thick
     radius = np.maximum(radius, 0.006 * L)
+    decimals = time_decimals(t)
+    shown = pos[idx][np.isfinite(pos[idx]).all(axis=-1)]
+    size = float(np.max(np.ptp(shown, axis=0))) if len(shown) else 0.0
+    step = grid_step(size)
     return {
         "title": str(ds.attrs.get("title") or ds.attrs.get("case_name") or "flexitube"),
         "summary": str(ds.attrs.get("summary", "")),
@@ -57,10 +92,13 @@ def viewer_data(ds, max_frames: int = 300) -> dict:
                                                                                  "open") == "open",
         "n_frames": int(len(idx)),
         "n_nodes": int(n_nodes),
-        "times": t[idx].tolist(),
+        "times": np.round(t[idx], decimals).tolist(),
+        "time_decimals": decimals,
         "positions": _b64(pos[idx]),
         "radius": _b64(radius),
         "colour": "rgb({},{},{})".format(*TUBE_RGB),
+        "grid_step": step,
+        "grid_label": f"grid {step:g} m",
     }
 
 
