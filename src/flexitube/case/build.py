@@ -619,7 +619,8 @@ def _kind(geo: _Geometry, state, dr, dtheta) -> str:
     ``dtheta`` (N, 3, body frame: Λ = Λ_eq exp(θ̂)), complex; ``geo`` of the equilibrium
     ``state``):
 
-    * "torsion": the nodes stay put, the sections turn about the tangent (:func:`_motion`);
+    * "torsion": the nodes stay put (:func:`_motion`) and the sections turn about their
+      tangent (most of Σ|θ|² in the twist θ₁);
     * "axial": the nodes move along the tangent (stretch, with the fluid column);
     * "bending" or "shear", the nodes move sideways: the linearised strain of an element,
       Λ δΓ = δr_s − φ × r_s (model.md: Γ = Λᵀ r_s; φ = Λ θ the rotation in the frame of
@@ -628,8 +629,13 @@ def _kind(geo: _Geometry, state, dr, dtheta) -> str:
       strain is a small fraction of the slope); a shear mode (Timoshenko's second
       spectrum, above the cut-off √(κGA/ρI)) turns the sections against the slope.
       "shear" when Σ|shear strain|² > Σ|slope change|² over the elements, else "bending".
+      The nodes may even stay put: at the cut-off the sections turn about d2 or d3 alone,
+      which is also "shear".
     """
     motion = _motion(geo.sys, state, dr, dtheta, geo.t_node)
+    if motion == "torsion":
+        twist = np.sum(np.abs(dtheta[:, 0]) ** 2)
+        return "torsion" if twist >= 0.5 * np.sum(np.abs(dtheta) ** 2) else "shear"
     if motion != "lateral":
         return motion
     t = geo.t_element
@@ -641,17 +647,25 @@ def _kind(geo: _Geometry, state, dr, dtheta) -> str:
     return "shear" if shear > np.sum(np.abs(lateral(slope)) ** 2) else "bending"
 
 
-def _plane(geo: _Geometry, place: Placement, dr) -> str:
+def _plane(geo: _Geometry, place: Placement, kind: str, dr, dtheta) -> str:
     """The direction a bending or shear mode moves the tube in: the laboratory axis "x",
-    "y" or "z" that carries 90 % of Σ|lateral Δr|², else the section axis "d2" or "d3" of
-    the equilibrium (a curved tube) that does, else "mixed"."""
-    t = geo.t_node
-    lat = dr - np.einsum("ij,ij->i", dr, t)[:, None] * t
+    "y" or "z" that carries 90 % of it, else the section axis "d2" or "d3" of the
+    equilibrium (a curved tube) that does, else "mixed". Bending: the lateral node
+    displacement; shear: the direction t × φ the sections tilt to (φ = Λ θ their rotation;
+    at the cut-off the nodes do not move at all)."""
+    if kind == "shear":
+        phi = np.einsum("eab,eb->ea", geo.frames, dtheta)
+        lat = np.cross(geo.t_element, phi)
+        d2, d3 = geo.frames[:, :, 1], geo.frames[:, :, 2]
+    else:
+        t = geo.t_node
+        lat = dr - np.einsum("ij,ij->i", dr, t)[:, None] * t
+        d2, d3 = geo.d2, geo.d3
     total = np.sum(np.abs(lat) ** 2)
     lab = np.sum(np.abs(lat @ place.R.T) ** 2, axis=0)
     if lab.max() >= 0.9 * total:
         return "xyz"[int(np.argmax(lab))]
-    local = [np.sum(np.abs(np.einsum("ij,ij->i", lat, d)) ** 2) for d in (geo.d2, geo.d3)]
+    local = [np.sum(np.abs(np.einsum("ij,ij->i", lat, d)) ** 2) for d in (d2, d3)]
     if max(local) >= 0.9 * total:
         return ("d2", "d3")[int(np.argmax(local))]
     return "mixed"
@@ -681,9 +695,10 @@ def _shape_of(geo: _Geometry, place: Placement, kind: str, dr, dtheta, amplitude
     ``unit``. Bending and shear: the displacement (m) along the section axis d2 or d3 of
     the equilibrium that carries most of it (named by its laboratory axis where it keeps
     one, as on a straight tube); axial: the displacement along the tangent (m); torsion:
-    the twist angle (rad). Scaled to the largest wall displacement ``amplitude`` (m): the
-    largest node displacement, or for torsion the outer radius ``outer_radius`` (m) times
-    the largest twist."""
+    the twist angle (rad); shear: the rotation (rad) of the sections about d2 or d3 (what
+    tells a shear mode apart: at the cut-off the nodes do not move). Scaled to the largest
+    wall displacement ``amplitude`` (m): the largest node displacement, or for a rotation
+    the outer radius ``outer_radius`` (m) times the largest angle."""
     sys = geo.sys
     s = np.asarray(sys.s_node(), dtype=float)
     if kind == "torsion":
@@ -693,6 +708,15 @@ def _shape_of(geo: _Geometry, place: Placement, kind: str, dr, dtheta, amplitude
     elif kind == "axial":
         w = np.einsum("ij,ij->i", dr, geo.t_node)
         quantity, unit, scale = "axial displacement", "m", amplitude
+    elif kind == "shear":
+        big = np.sum(np.abs(dtheta[:, 1]) ** 2) >= np.sum(np.abs(dtheta[:, 2]) ** 2)
+        col = 1 if big else 2
+        w = dtheta[:, col]
+        s = 0.5 * (s[: sys.n_elements] + np.append(s[1:], float(sys.length))[: sys.n_elements])
+        lab = np.abs(geo.frames[:, :, col] @ place.R.T)
+        c = int(np.argmax(lab[int(np.argmax(np.abs(w)))]))
+        name = "xyz"[c] if np.all(lab[:, c] > 0.99) else ("d2", "d3")[col - 1]
+        quantity, unit, scale = f"section rotation about {name}", "rad", amplitude / outer_radius
     else:
         w2, w3 = (np.einsum("ij,ij->i", dr, d) for d in (geo.d2, geo.d3))
         big = np.sum(np.abs(w2) ** 2) >= np.sum(np.abs(w3) ** 2)
@@ -712,9 +736,11 @@ def _shape_of(geo: _Geometry, place: Placement, kind: str, dr, dtheta, amplitude
             "unit": unit}
 
 
-def _growth(lam: complex) -> float:
-    """Re λ, with |Re λ| below 1e-8 |λ| (floor 1e-8 1/s) counted as 0: the round-off of a
-    conservative system's imaginary eigenvalues (as in :func:`_least_stable_first`)."""
+def significant_growth(lam: complex) -> float:
+    """The growth rate Re λ (1/s) of the eigenvalue ``lam`` (1/s), with |Re λ| below
+    1e-8 |λ| (floor 1e-8 1/s) counted as 0: the round-off of a conservative system's
+    imaginary eigenvalues (as in :func:`_least_stable_first`). What ``flexitube modes``
+    shows and orders by; the JSON keeps Re λ as computed."""
     return float(lam.real) if abs(lam.real) > 1e-8 * max(1.0, abs(lam)) else 0.0
 
 
@@ -723,14 +749,15 @@ def _select(rows: list, count: int) -> list:
     order. Chosen: the least stable row (the first of ``rows``, which are least stable
     first) and every growing row the grid resolves, then the lowest rows of each kind in
     turn (the lowest bending, torsion, axial and shear mode, then the second of each, …),
-    until ``count``. Shown: by kind (:data:`MODE_KINDS`), growing ones first (fastest
-    growth first), then by frequency."""
+    until ``count``; "lowest" by |λ|, the natural angular frequency of a damped mode (a
+    static mode ranks by its rate). Shown: by kind (:data:`MODE_KINDS`), growing ones first
+    (fastest growth first), then by frequency."""
     chosen = [0] if rows else []
     chosen += [i for i, r in enumerate(rows)
-               if i and r["resolved"] and _growth(complex(*r["eigenvalue"])) > 0]
+               if i and r["resolved"] and significant_growth(complex(*r["eigenvalue"])) > 0]
     chosen = chosen[:count]
     queues = {}
-    for i in sorted(range(len(rows)), key=lambda i: (rows[i]["frequency_hz"],
+    for i in sorted(range(len(rows)), key=lambda i: (abs(complex(*rows[i]["eigenvalue"])),
                                                      -rows[i]["growth_rate"])):
         queues.setdefault(rows[i]["kind"], []).append(i)
     taken = set(chosen)
@@ -745,7 +772,7 @@ def _select(rows: list, count: int) -> list:
 
     def key(i):
         r = rows[i]
-        g = _growth(complex(*r["eigenvalue"]))
+        g = significant_growth(complex(*r["eigenvalue"]))
         return (MODE_KINDS.index(r["kind"]), -g if g > 0 else 0.0, r["frequency_hz"],
                 -r["growth_rate"])
 
@@ -782,7 +809,7 @@ def linear_modes(case: Case, *, count: int | None = None,
     for j, value in enumerate(lam):
         dr, dtheta = _unflatten(sys, lin, shapes[:, j])
         k = _kind(geo, state, dr, dtheta)
-        plane = _plane(geo, place, dr) if k in ("bending", "shear") else None
+        plane = _plane(geo, place, k, dr, dtheta) if k in ("bending", "shear") else None
         index, values = known[k]
         tol = _merge_tolerance(value, scale)
         near = np.flatnonzero(np.abs(values[: len(index)] - value) <= tol)

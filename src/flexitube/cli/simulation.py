@@ -260,7 +260,7 @@ def modes(
     """Modes of the case linearised about its equilibrium, grouped by kind (bending, torsion,
     axial, shear): the least stable and the growing ones, then the lowest of each kind."""
     from flexitube.case import Case
-    from flexitube.case.build import MODE_KINDS, linear_modes
+    from flexitube.case.build import MODE_KINDS, linear_modes, significant_growth
 
     if kind is not None and kind not in MODE_KINDS:
         raise ParameterError("--kind", "must be one of " + ", ".join(MODE_KINDS), kind)
@@ -301,8 +301,8 @@ def modes(
             m["plane"] or "",
             str(m["multiplicity"]),
             f"{m['frequency_hz']:.5g}",
-            f"{m['growth_rate']:.4g}",
-            f"{m['damping_ratio']:.4g}",
+            f"{significant_growth(complex(*m['eigenvalue'])) + 0.0:.4g}",
+            f"{m['damping_ratio'] if significant_growth(complex(*m['eigenvalue'])) else 0.0:.4g}",
             "yes" if m["resolved"] else "no",
         )
     console = _console(stderr=False)

@@ -2,11 +2,12 @@
 
 One panel per kind of mode in the result (bending, torsion, axial, shear, in that order),
 each with the shapes of its listed modes against the arc length s (m) of the reference
-configuration: the lateral displacement (m) for bending and shear, the axial displacement
-(m) for axial modes, the twist angle (rad) for torsion
-(:func:`flexitube.case.build._shape_of`). A mode's scale is arbitrary; each is drawn with
-the largest wall displacement of ``initial.perturbation`` (1 % of the length when it is 0),
-the amplitude a run with ``initial.shape = "mode"`` starts from. A complex mode (damped,
+configuration: the lateral displacement (m) for bending, the twist angle (rad) for torsion,
+the axial displacement (m) for axial modes, the sections' rotation (rad) about their own
+lateral axis for shear (:func:`flexitube.case.build._shape_of`). A mode's scale is
+arbitrary; each is drawn with the largest wall displacement of ``initial.perturbation``
+(1 % of the length when it is 0), the amplitude a run with ``initial.shape = "mode"``
+starts from. A complex mode (damped,
 gyroscopic, travelling) is drawn at the phase of its largest excursion, with its envelope
 ±|mode| dotted where the two differ. Built on ``matplotlib.figure.Figure`` (no pyplot).
 """
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flexitube.case.build import MODE_KINDS
+from flexitube.case.build import MODE_KINDS, significant_growth
 
 #: Mode shapes drawn per panel at most (the first of the kind in the result's order).
 MAX_PER_PANEL = 6
@@ -25,7 +26,8 @@ MAX_PER_PANEL = 6
 
 def _label(m: dict) -> str:
     numbers = ", ".join(str(n) for n in m["numbers"])
-    text = f"#{numbers}: {m['frequency_hz']:.4g} Hz, growth {m['growth_rate']:+.3g} 1/s"
+    growth = significant_growth(complex(*m["eigenvalue"])) + 0.0
+    text = f"#{numbers}: {m['frequency_hz']:.4g} Hz, growth {growth:+.3g} 1/s"
     if m["multiplicity"] > 1:
         text += f", ×{m['multiplicity']}"
         if m.get("plane"):
@@ -64,7 +66,8 @@ def mode_figure(result, title: str = ""):
         ax.axhline(0.0, color="0.6", lw=0.6)
         quantities = {sh["quantity"] for _, sh in rows}
         quantity = quantities.pop() if len(quantities) == 1 else (
-            "lateral displacement" if kind in ("bending", "shear") else rows[0][1]["quantity"])
+            {"bending": "lateral displacement", "shear": "section rotation"}.get(
+                kind, rows[0][1]["quantity"]))
         ax.set_ylabel(f"{quantity} ({rows[0][1]['unit']})")
         ax.set_title(f"{kind} modes", loc="left", fontsize="medium")
         ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(1.01, 1.0),
