@@ -74,14 +74,21 @@ for what in ("tip", "snapshots"):
 
 # %% [markdown]
 # ## 5. Linear analysis: modes and the critical flow speed
-# The case linearised about its equilibrium (no time stepping).
+# The case linearised about its equilibrium (no time stepping). Each row is one motion:
+# a complex-conjugate pair of eigenvalues is one row (frequency ≥ 0), and the two bending
+# planes of this straight, round hose, which share every eigenvalue, are one row of
+# multiplicity 2. The rows are the least stable mode and every growing one, then the lowest
+# of each kind (bending, torsion, axial, shear), grouped by kind; `kind="bending"` keeps one
+# kind. `flexitube modes CASE --plot modes.png` draws their shapes.
 
 # %%
 from flexitube.case.build import critical_value, linear_modes  # noqa: E402
 
 modes = linear_modes(run, count=4)
 for m in modes.modes:
-    print(f"f = {m['frequency_hz']:.3f} Hz, growth rate = {m['growth_rate']:+.3f} 1/s")
+    print(f"{m['kind']:8s} ×{m['multiplicity']}  f = {m['frequency_hz']:.3f} Hz, "
+          f"growth rate = {m['growth_rate']:+.3f} 1/s")
+print(modes.verdict)
 if not FAST:
     crit = critical_value(run, "fluid.speed", low=0.0, high=8.0)
     print(crit.message)
@@ -97,8 +104,8 @@ import time  # noqa: E402
 
 for U in (3.0, 4.0, 5.0):
     start = time.perf_counter()
-    m = linear_modes(run.with_value("fluid.speed", U), count=1).modes[0]
-    print(f"U = {U} m/s: least stable mode {m['frequency_hz']:.3f} Hz, growth rate "
+    m = linear_modes(run.with_value("fluid.speed", U), count=1, kind="bending").modes[0]
+    print(f"U = {U} m/s: least stable bending mode {m['frequency_hz']:.3f} Hz, growth rate "
           f"{m['growth_rate']:+.3f} 1/s ({time.perf_counter() - start:.2f} s)")
 
 # %% [markdown]

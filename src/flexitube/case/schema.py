@@ -475,8 +475,10 @@ class InitialSection(Section):
     wavenumber: int = field(1, "", "Number n of wavelengths along the tube (periodic, ring, "
                             "wave: each wave has the reference length L/n).", ge=1, le=10000)
     mode: int = field(1, "", "With shape = \"mode\": which eigenmode of the linearisation "
-                      "about the equilibrium shapes the perturbation, 1 = the least stable, "
-                      "n = the n-th of the list printed by `flexitube modes`.", ge=1, le=1000)
+                      "about the equilibrium shapes the perturbation: its number in the "
+                      "column # of `flexitube modes`, which counts the eigenvalues least "
+                      "stable first (1 = the least stable; a degenerate pair has two numbers, "
+                      "one per plane).", ge=1, le=1000)
 
     @model_validator(mode="after")
     def _consistent(self):
@@ -639,7 +641,9 @@ class OutputSection(Section):
 class ModesSection(Section):
     """`[modes]`: the linearisation about the equilibrium (``flexitube modes``)."""
 
-    count: int = field(8, "", "Number of eigenmodes reported (least stable first).", ge=1, le=1000)
+    count: int = field(8, "", "Number of rows `flexitube modes` reports (a degenerate pair "
+                       "is one row): the least stable and every growing mode, then the lowest "
+                       "of each kind in turn (bending, torsion, axial, shear).", ge=1, le=1000)
 
 
 class CriticalSection(Section):
