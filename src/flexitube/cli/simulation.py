@@ -246,12 +246,14 @@ def modes(
     ] = None,
     kind: Annotated[
         str | None,
-        typer.Option("--kind", help="Only modes of this kind: bending, torsion, axial, shear."),
+        typer.Option("--kind", metavar="<kind>",
+                     help="Only modes of this kind: bending, torsion, axial, shear."),
     ] = None,
     plot: Annotated[
         str | None,
-        typer.Option("--plot", help="Write the mode shapes of the listed modes to FILE "
-                     "(.png, .pdf or .svg)."),
+        typer.Option("--plot", metavar="<path>",
+                     help="Write the shapes of the listed modes to this figure (.png, .pdf or "
+                     ".svg)."),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     allow_code_outside: Annotated[
