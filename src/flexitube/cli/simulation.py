@@ -262,12 +262,14 @@ def modes(
     ] = None,
     kind: Annotated[
         str | None,
-        typer.Option("--kind", help="Only modes of this kind: bending, torsion, axial, shear."),
+        typer.Option("--kind", metavar="<kind>",
+                     help="Only modes of this kind: bending, torsion, axial, shear."),
     ] = None,
     plot: Annotated[
         str | None,
-        typer.Option("--plot", help="Write the mode shapes of the listed modes to FILE "
-                     "(.png, .pdf or .svg)."),
+        typer.Option("--plot", metavar="<path>",
+                     help="Write the shapes of the listed modes to this figure (.png, .pdf or "
+                     ".svg)."),
     ] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print one JSON object.")] = False,
     allow_code_outside: Annotated[
@@ -276,7 +278,7 @@ def modes(
 ) -> None:
     """Modes of the case linearised about its equilibrium, grouped by kind (bending, torsion,
     axial, shear): the least stable and the growing ones, then the lowest of each kind."""
-    from flexitube.case.build import MODE_KINDS, linear_modes
+    from flexitube.case.build import MODE_KINDS, linear_modes, significant_growth
 
     if kind is not None and kind not in MODE_KINDS:
         raise ParameterError("--kind", "must be one of " + ", ".join(MODE_KINDS), kind)
@@ -317,8 +319,8 @@ def modes(
             m["plane"] or "",
             str(m["multiplicity"]),
             f"{m['frequency_hz']:.5g}",
-            f"{m['growth_rate']:.4g}",
-            f"{m['damping_ratio']:.4g}",
+            f"{significant_growth(complex(*m['eigenvalue'])) + 0.0:.4g}",
+            f"{m['damping_ratio'] if significant_growth(complex(*m['eigenvalue'])) else 0.0:.4g}",
             "yes" if m["resolved"] else "no",
         )
     console = _console(stderr=False)
