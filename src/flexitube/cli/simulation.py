@@ -303,13 +303,16 @@ def modes(
     from rich.table import Table
 
     table = Table(title=f"{c.title or c.name}: modes about the equilibrium",
-                  box=box.SIMPLE_HEAD)
+                  box=box.SIMPLE_HEAD, padding=(0, 1), pad_edge=False)
     # "#": the mode's number(s) in the list initial.mode counts (1 = the least stable);
     # "judged": the mode lies in the band in which the grid decides stability
     # (docs/theory/discretisation.md §9); the verdict is made on those modes only
-    for col in ("#", "kind", "plane", "mult.", "frequency (Hz)", "growth rate (1/s)",
-                "damping ratio", "judged"):
-        table.add_column(col, justify="left" if col in ("kind", "plane") else "right")
+    # short headers and no wrapping: the table fits 80 columns (a log file, a pipe) without
+    # cutting a number
+    for col in ("#", "kind", "plane", "mult.", "f (Hz)", "growth (1/s)", "damping",
+                "judged"):
+        table.add_column(col, justify="left" if col in ("kind", "plane") else "right",
+                         no_wrap=True)
     for i, m in enumerate(result.modes):
         if i and m["kind"] != result.modes[i - 1]["kind"]:
             table.add_section()
@@ -318,7 +321,7 @@ def modes(
             m["kind"],
             m["plane"] or "",
             str(m["multiplicity"]),
-            f"{m['frequency_hz']:.5g}",
+            f"{m['frequency_hz']:.4g}",
             f"{significant_growth(complex(*m['eigenvalue'])) + 0.0:.4g}",
             f"{m['damping_ratio'] if significant_growth(complex(*m['eigenvalue'])) else 0.0:.4g}",
             "yes" if m["resolved"] else "no",
