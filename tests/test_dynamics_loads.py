@@ -175,3 +175,24 @@ def test_buckled_column_matches_the_elastica():
         e16, e32 = vals[16][i] - ref, vals[32][i] - ref
         assert abs(np.log2(e16 / e32) - 2) < 0.1, (i, e16, e32)
         assert abs((4 * vals[32][i] - vals[16][i]) / 3 - ref) < 1e-5 * ref, (i, vals, ref)
+
+
+def test_a_heavy_cantilever_hangs_along_gravity():
+    # γ = mgL³/EI = 1000, clamped at 30° to gravity: the continuation's fixed four load
+    # steps failed at the first (Newton from the reference shape), the halved steps reach
+    # the hanging equilibrium. Beyond a boundary layer of length ℓ = √(EI/T), T ≈ mgL the
+    # tension at the clamp, the tube hangs along g, offset sideways by ℓ sin 30° (linear
+    # boundary-layer theory, relative corrections O(ℓ/L) = 3 %, and O(Δs/ℓ)² with Δs ≈ ℓ
+    # here: 10 % allowed, measured 4 %); stretched by T/EA ≈ 1 % at the clamp.
+    G = 1000.0
+    down = np.array([np.cos(np.pi / 6), 0.0, -np.sin(np.pi / 6)])  # 30° from the axis
+    tube = Tube.create(bending_stiffness=1.0, shear_stiffness=1e5, mass_per_length=1.0,
+                       rotary_inertia=1e-3)
+    s = tube_system(tube, 1.0, 32, left="clamped", right="free", gravity=list(G * down))
+    eq = equilibrium(s, steps=4)
+    tip = np.asarray(eq.state.config.r)[-1]
+    along = tip @ down
+    offset = np.linalg.norm(tip - along * down)
+    ell = np.sqrt(1.0 / (G * 1.0))
+    assert abs(offset / (ell * np.sin(np.pi / 6)) - 1) < 0.1, offset
+    assert 1.0 < along < 1.01, along

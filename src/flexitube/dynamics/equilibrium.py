@@ -134,13 +134,20 @@ def mu_cells(lay, sys: TubeSystem, mu) -> np.ndarray:
     return out
 
 
+# the load increments of the continuation are halved at most this many times in all
+# (the smallest increment 2⁻¹⁰ of the requested one) before the equilibrium is given up
+MAX_HALVINGS = 10
+
+
 def equilibrium(sys: TubeSystem, guess: State | None = None, *, steps: int = 1,
                 tol: float = 1e-11, throw: bool = True) -> Equilibrium:
     """Static equilibrium of ``sys`` (gravity, point loads, steady through-flow).
 
     Continuation: the load factor (gravity and point loads) and the inflow factor are raised
     together from 1/steps to 1 in ``steps`` equal increments, each solved by full Newton
-    (:func:`newton_solve`) from the previous solution — unless the starting shape already
+    (:func:`newton_solve`) from the previous solution; an increment on which Newton fails
+    is halved and retried from the last equilibrium (at most :data:`MAX_HALVINGS` times in
+    all), and the increments grow back after each success — unless the starting shape already
     solves the full problem (its first Newton update at full load is below ``tol``: the
     straight tube with through-flow), which is then accepted after that one evaluation
     (``iterations`` = [1]). ``guess`` (a :class:`State`) seeds the
@@ -167,19 +174,31 @@ def equilibrium(sys: TubeSystem, guess: State | None = None, *, steps: int = 1,
         state, blocks = steady_state(sys, cfg, mu, flux, t0, evaluated=(R, blocks))
         return Equilibrium(state, -np.asarray(mu), [1], True, flux, blocks)
     its, ok_all = [], True
-    for k in range(1, steps + 1):
-        lam = k / steps
-        s_k = dataclasses.replace(sys, load_factor=lam * sys.load_factor,
-                                  inflow_factor=lam * sys.inflow_factor)
+    lam, step = 0.0, 1.0 / steps
+    halvings = 0
+    while lam < 1.0:
+        target = min(1.0, lam + step)
+        s_k = dataclasses.replace(sys, load_factor=target * sys.load_factor,
+                                  inflow_factor=target * sys.inflow_factor)
         # with one step the first iteration's evaluation is the one just made
-        cfg, mu, it, ok = newton_solve(s_k, cfg, mu, steady_flux(s_k, t0), tol=tol,
-                                       first=(R, blocks) if steps == 1 else None)
+        first = (R, blocks) if (steps == 1 and lam == 0.0 and target == 1.0) else None
+        cfg_k, mu_k, it, ok = newton_solve(s_k, cfg, mu, steady_flux(s_k, t0), tol=tol,
+                                           first=first)
         its.append(int(it))
-        ok_all &= bool(ok)
-        if not ok:
+        if ok:
+            lam, cfg, mu = target, cfg_k, mu_k
+            step = min(2.0 * step, 1.0 / steps)  # back towards the requested increments
+            continue
+        # a load increment too large for Newton from the last equilibrium (a heavy hanging
+        # tube swinging far from its reference shape): halve it and retry from there
+        halvings += 1
+        step *= 0.5
+        if halvings > MAX_HALVINGS:
+            ok_all = False
             break
     if throw and not ok_all:
-        raise RuntimeError(f"equilibrium: Newton did not converge (iterations {its})")
+        raise RuntimeError(f"equilibrium: Newton did not converge (iterations {its}, "
+                           f"load factor {lam:.3g} reached)")
     state, blocks = steady_state(sys, cfg, mu, flux, t0)
     return Equilibrium(state, -np.asarray(mu), its, ok_all, flux, blocks)
 
