@@ -360,7 +360,12 @@ def _save_every(case: Case, dt: float) -> int:
 
 
 def engine(case: Case) -> Engine:
-    """Everything :func:`~flexitube.case.runner.run_case` needs to simulate ``case``."""
+    """Everything :func:`~flexitube.case.runner.run_case` needs to simulate ``case``, with
+    the checkpoint of its time loop after each chunk and the restart from one
+    (:attr:`Engine.checkpoint`, :attr:`Engine.restore`)."""
+    import jax
+
+    from flexitube._jax import jnp
     from flexitube.dynamics.simulate import Simulation
     from flexitube.dynamics.state import reference_config
     from flexitube.io.schema import VARIABLES
@@ -392,8 +397,33 @@ def engine(case: Case) -> Engine:
     def compile_loop():
         return sim.compile(), sim.from_cache
 
+    start = {}
+
+    def checkpoint():
+        # the loop state the next chunk starts from, as arrays (None: no chunk follows)
+        point = sim.resume_point
+        if point is None:
+            return None
+        carry, done, stats = point
+        return {"leaves": [np.asarray(x) for x in jax.tree_util.tree_leaves(carry)],
+                "done": int(done), "stats": dict(stats)}
+
+    def restore(point):
+        ref, treedef = jax.tree_util.tree_flatten(sim.carry0)
+        leaves = point["leaves"]
+        same = len(leaves) == len(ref) and all(
+            np.shape(a) == np.shape(b) and np.asarray(a).dtype == np.asarray(b).dtype
+            for a, b in zip(leaves, ref, strict=False))
+        if not same:
+            raise ParameterError("--resume", "the checkpoint does not fit this case's time "
+                                 "loop (another flexitube version?); run the case again "
+                                 "without --resume")
+        carry = treedef.unflatten([jnp.asarray(a, dtype=np.asarray(b).dtype)
+                                   for a, b in zip(leaves, ref, strict=True)])
+        start["point"] = (carry, int(point["done"]), dict(point["stats"]))
+
     def run(callback):
-        chunks = sim.run()
+        chunks = sim.run(start=start.get("point"))
         while True:
             try:
                 frames = next(chunks)
@@ -420,7 +450,8 @@ def engine(case: Case) -> Engine:
             return measure(case, wave, ds["time"].values, pos, ds["s_node"].values)
 
     return Engine(static=static, t_end=case.run.duration, run=run, attrs=attrs,
-                  analyse=analyse, compile=compile_loop)
+                  analyse=analyse, compile=compile_loop, checkpoint=checkpoint,
+                  restore=restore)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -10,6 +10,8 @@ A results directory holds::
     case.toml       the case file as written
     resolved.toml   every key with its value (defaults filled in)
     results.nc      netCDF4, appended and flushed per chunk (status: running → completed …)
+    checkpoint.npz  the time loop's state after the last saved chunk, while the run is not
+                    completed (:mod:`flexitube.case.checkpoint`; ``run_case(resume=DIR)``)
     tube.pvd, vtk/  VTK time series, if output.vtk = true
 """
 
@@ -50,6 +52,12 @@ class Engine:
     * ``compile`` -- optional ``compile()`` that compiles the time loop before ``run``
       (returns (seconds, whether it came from the persistent compilation cache)), so that it
       can be shown as its own phase.
+    * ``checkpoint`` -- optional ``checkpoint()``, called after each chunk was given to the
+      callback: the complete loop state the next chunk starts from, a dict with ``leaves``
+      (list of arrays), ``done`` (frames computed) and ``stats`` (JSON-serialisable), or
+      ``None`` when no chunk follows. An engine without it cannot be resumed.
+    * ``restore`` -- optional ``restore(point)`` (a ``checkpoint()`` dict): the next ``run``
+      continues from there instead of from the initial state.
     """
 
     static: dict[str, np.ndarray]
@@ -58,6 +66,8 @@ class Engine:
     attrs: dict = dataclasses.field(default_factory=dict)
     analyse: Callable | None = None
     compile: Callable[[], tuple[float, bool]] | None = None
+    checkpoint: Callable[[], dict | None] | None = None
+    restore: Callable[[dict], None] | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,7 +75,9 @@ class RunResult:
     """What :func:`run_case` did: ``directory``, ``results`` (the .nc path), ``status``
     ("completed", "failed"), the motion ``summary`` (:class:`~flexitube.viz.motion.MotionSummary`;
     its message includes the engine's analysis, e.g. of an exact travelling wave),
-    ``saved_states`` and ``wall_time`` (s)."""
+    ``saved_states`` and ``wall_time`` (s). A resumed run: ``resumed_from`` (s), the
+    simulated time it continued from; ``already_completed`` when there was nothing to
+    resume (the results are those of the earlier run, ``summary`` is None)."""
 
     directory: Path
     results: Path
@@ -74,6 +86,8 @@ class RunResult:
     saved_states: int
     wall_time: float
     vtk: Path | None = None
+    resumed_from: float | None = None
+    already_completed: bool = False
 
 
 def as_case(case) -> Case:
@@ -123,7 +137,7 @@ def default_engine(case: Case) -> Engine:
 
 #: What a run writes into its results directory beside its results file (a re-run replaces
 #: all of it).
-RUN_OUTPUTS = ("case.toml", "resolved.toml", "tube.pvd", "vtk")
+RUN_OUTPUTS = ("case.toml", "resolved.toml", "tube.pvd", "vtk", "checkpoint.npz")
 
 
 def prepare_directory(directory: Path, name: str) -> Path:
@@ -224,10 +238,68 @@ def check_memory(case: Case) -> None:
             f"measured) and this machine has {have / 1e9:.3g} GB: use fewer elements", n)
 
 
+def _resume_point(case: Case, directory: Path):
+    """(frames kept, t of the last kept frame (s) or None, checkpoint dict or None) for
+    continuing the run in ``directory`` (:func:`run_case` with ``resume``), after checking
+    that it may be continued: its results file exists, was started from this case and was
+    not completed (:class:`ParameterError` naming ``--resume`` otherwise; a completed run is
+    returned as frames None)."""
+    from flexitube.case import checkpoint
+    from flexitube.io.netcdf import RESULTS_FILE, load
+
+    path = directory / RESULTS_FILE
+    if not path.is_file():
+        raise ParameterError("--resume", "is not a results directory (no results.nc): "
+                             "nothing to resume", str(directory))
+    try:
+        ds = load(path, require_frames=False)
+    except ParameterError as exc:
+        raise ParameterError("--resume", f"cannot continue the run: {exc}") from None
+    attrs = dict(ds.attrs)
+    on_file = int(ds.sizes.get("time", 0))
+    ds.close()
+    status = attrs.get("status")
+    if status == "completed":
+        return None, None, None
+    if status == "running":
+        raise ParameterError("--resume", f"the run in {directory} is still running (process "
+                             f"{attrs.get('writer_pid')} on {attrs.get('writer_host')}): stop "
+                             "it first")
+    if attrs.get("case_sha256") != checkpoint.case_hash(case):
+        raise ParameterError("--resume", f"{directory} holds a run of another case "
+                             f"({attrs.get('case_name', '?')!r} from "
+                             f"{attrs.get('case_file') or 'a dict'}, other values): resume it "
+                             "with the case (and --set options) it was started with")
+    where = directory / checkpoint.CHECKPOINT_FILE
+    if not where.exists():  # killed before its first chunk was saved: start again
+        return 0, None, None
+    meta, leaves = checkpoint.read(where)
+    if meta.get("case_sha256") != attrs.get("case_sha256"):
+        raise ParameterError("--resume", f"the checkpoint {where} belongs to another run: run "
+                             "the case again without --resume")
+    frames = int(meta["frames"])
+    if frames > on_file:
+        raise ParameterError("--resume", f"the checkpoint {where} is ahead of results.nc "
+                             f"({frames} > {on_file} frames): run the case again without "
+                             "--resume")
+    return frames, float(meta["t"]), {"leaves": leaves, "done": meta["done"],
+                                      "stats": meta["stats"]}
+
+
+def _copy_frames(writer, source: Path, n: int, chunk: int) -> None:
+    """Append the first ``n`` saved states of the results file ``source`` to ``writer``, in
+    chunks of ``chunk`` states (bit for bit)."""
+    from flexitube.io.netcdf import saved_frames
+
+    frames = saved_frames(source, n)
+    for i in range(0, n, max(chunk, 1)):
+        writer.append({k: v[i:i + chunk] for k, v in frames.items()})
+
+
 def run_case(case, out=None, *, progress: Callable[[float, float], None] | None = None,
              engine: Engine | None = None,
-             on_compile: Callable[[str, float | None, bool], None] | None = None
-             ) -> RunResult:
+             on_compile: Callable[[str, float | None, bool], None] | None = None,
+             resume=None) -> RunResult:
     """Run a case and write its results directory; returns a :class:`RunResult`.
 
     ``out`` overrides the results directory (default: ``case.results_dir()``). ``progress``
@@ -236,15 +308,44 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
     the time loop is compiled (:attr:`Engine.compile`). ``engine`` defaults to
     :func:`default_engine` (the nonlinear simulator). On an exception
     (including Ctrl-C) the results file keeps every chunk written so far and is marked
-    ``interrupted``/``failed``; the exception propagates.
+    ``interrupted``/``failed``; the exception propagates. After every saved chunk the time
+    loop's state is checkpointed (``checkpoint.npz``, :mod:`flexitube.case.checkpoint`;
+    removed when the run completes).
+
+    ``resume`` (a results directory; replaces ``out``) continues the interrupted or failed
+    run there — killed by any signal or crashed — from its last checkpoint: the frames saved
+    after it are dropped and computed again, and the results equal those of a run that was
+    never interrupted. The case must be the one the run was started with (the SHA-256 of
+    the resolved case is compared; :class:`ParameterError` naming ``--resume`` otherwise).
+    A completed run is not run again (``already_completed``).
     """
+    from flexitube.case import checkpoint
     from flexitube.io.netcdf import RESULTS_FILE, ResultsWriter, load
     from flexitube.io.vtk import VTKSeriesWriter
     from flexitube.viz.motion import summarise
 
     case = as_case(case)
-    directory = prepare_directory(case.results_dir(out),
-                                  "--out" if out is not None else "output.directory")
+    if resume is not None and out is not None:
+        raise ParameterError("--resume", "replaces --out (the run continues in its own "
+                             "directory): give one of them", str(out))
+    kept, resumed_from, point = 0, None, None
+    if resume is not None:
+        from flexitube.io.paths import writable_directory
+
+        directory = Path(resume)
+        if not (directory / RESULTS_FILE).is_file():
+            raise ParameterError("--resume", "is not a results directory (no results.nc): "
+                                 "nothing to resume", str(resume))
+        directory = writable_directory(directory, "--resume")
+        kept, resumed_from, point = _resume_point(case, directory)
+        if kept is None:
+            with load(directory / RESULTS_FILE) as ds:
+                n = int(ds.sizes.get("time", 0))
+            return RunResult(directory, directory / RESULTS_FILE, "completed", None, n, 0.0,
+                             already_completed=True)
+    else:
+        directory = prepare_directory(case.results_dir(out),
+                                      "--out" if out is not None else "output.directory")
     check_disk_space(case, directory)
     if engine is None:
         check_memory(case)
@@ -252,22 +353,57 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
     (directory / "resolved.toml").write_text(resolved_text(case), encoding="utf-8")
     if engine is None:
         engine = default_engine(case)
+    if point is not None and getattr(engine, "restore", None) is None:
+        raise ParameterError("--resume", "this engine cannot continue a run from a checkpoint")
     start = _time.perf_counter()
+    digest = checkpoint.case_hash(case)
     attrs = {**case_attributes(case), **engine.attrs,
-             "case_overrides": "\n".join(case.overrides)}
+             "case_overrides": "\n".join(case.overrides), "case_sha256": digest}
     path = directory / RESULTS_FILE
-    writer = ResultsWriter(path, static=engine.static, attrs=attrs, fields=case.output.fields)
+    if resume is None:
+        writer = ResultsWriter(path, static=engine.static, attrs=attrs,
+                               fields=case.output.fields)
+    else:
+        # a new file holding the frames up to the checkpoint replaces the old one atomically
+        # (netCDF cannot shrink a dimension in place); appending continues in it
+        with load(path, require_frames=False) as old:
+            created = old.attrs.get("created")
+        if resumed_from is not None:
+            attrs |= {"resumed_from_t": resumed_from, "resumed_at": _now_utc()}
+        tmp = directory / f".{RESULTS_FILE}.resume.tmp"
+        writer = ResultsWriter(tmp, static=engine.static, attrs=attrs,
+                               fields=case.output.fields)
+        _copy_frames(writer, path, kept, case.output.chunk)
+        writer.set_attributes(created=created)
+        writer.move_to(path)
+        if point is not None:
+            engine.restore(point)
     vtk = None
     if case.output.vtk:
         vtk = VTKSeriesWriter(directory / "vtk", radius=case.tube.display_radius(),
                               area0=case.tube.area0(),
                               closed=case.boundary.topology == "ring",
                               pvd=directory / "tube.pvd")
+        if kept:  # the series up to the checkpoint is kept; later files are written again
+            from flexitube.io.netcdf import saved_frames
+
+            times = saved_frames(path, kept)["time"]
+            vtk.entries = [(float(t), f"tube_{i:06d}.vtp") for i, t in enumerate(times)]
+    save_point = getattr(engine, "checkpoint", None)
+    where = directory / checkpoint.CHECKPOINT_FILE
+    if resume is None or point is None:
+        where.unlink(missing_ok=True)
 
     def callback(chunk: Chunk) -> None:
         writer.append(chunk)
         if vtk is not None:
             vtk.append(chunk)
+        if save_point is not None and not writer.pending:
+            state = save_point()
+            if state is not None:
+                checkpoint.write(where, leaves=state["leaves"], meta={
+                    "case_sha256": digest, "frames": writer.n_saved, "t": writer.t_last,
+                    "done": state["done"], "stats": state["stats"]})
         if progress is not None and writer.t_last is not None:
             progress(writer.t_last, engine.t_end)
 
@@ -308,8 +444,16 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
         }
     wall = _time.perf_counter() - start
     writer.close(status, wall_time_s=wall, error=failure, **extra)
+    if status == "completed":
+        where.unlink(missing_ok=True)
     return RunResult(directory, path, status, summary, writer.n_saved, wall,
-                     vtk=None if vtk is None else vtk.pvd)
+                     vtk=None if vtk is None else vtk.pvd, resumed_from=resumed_from)
+
+
+def _now_utc() -> str:
+    import datetime as _dt
+
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 def simulate(case, out=None, *,

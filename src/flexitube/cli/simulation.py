@@ -83,8 +83,11 @@ class _sigterm_interrupts:
         return False
 
 
-def execute(case, out: Path | None, *, quiet: bool = False, engine=None):
-    """Run a case with the progress bar and summary of ``flexitube run``; returns RunResult."""
+def execute(case, out: Path | None, *, quiet: bool = False, engine=None,
+            resume: Path | None = None):
+    """Run a case with the progress bar and summary of ``flexitube run``; returns RunResult.
+    ``resume``: continue the interrupted run in that results directory instead
+    (:func:`~flexitube.case.runner.run_case`)."""
     from flexitube.case.runner import as_case, run_case
 
     case = as_case(case)
@@ -104,16 +107,21 @@ def execute(case, out: Path | None, *, quiet: bool = False, engine=None):
     try:
         with _sigterm_interrupts():
             result = run_case(case, out, progress=None if quiet else reporter.update,
-                              engine=engine, on_compile=None if quiet else reporter.compile)
+                              engine=engine, on_compile=None if quiet else reporter.compile,
+                              resume=resume)
     except KeyboardInterrupt as exc:
         from flexitube.errors import Terminated
 
-        where = case.results_dir(out)
+        where = resume if resume is not None else case.results_dir(out)
         how = "terminated" if isinstance(exc, Terminated) else "interrupted"
         console.print(f"{how}: the results saved so far are in {where}")
         raise typer.Exit(143 if isinstance(exc, Terminated) else 130) from None
     finally:
         reporter.close()
+    if result.already_completed:
+        typer.echo(f"{result.directory}: the run is already completed ({result.saved_states} "
+                   "saved states): nothing to resume")
+        return result
     _report(result, case, quiet)
     return result
 
@@ -165,6 +173,17 @@ def run(
     ] = False,
     allow_code_outside: Annotated[
         bool, typer.Option("--allow-code-outside", help=ALLOW_CODE_HELP)] = False,
+    resume: Annotated[
+        Path | None,
+        typer.Option(
+            "--resume",
+            metavar="<dir>",
+            help="Continue the interrupted run (Ctrl-C, SIGTERM, SIGKILL, a crash) in this "
+                 "results directory from its last checkpoint, with the case it was started "
+                 "with; replaces --out. The results equal an uninterrupted run's. A "
+                 "completed run is left as it is (exit 0).",
+        ),
+    ] = None,
 ) -> None:
     """Simulate a case; results (netCDF, optional VTK) are written as the run goes."""
     from flexitube.case import Case
@@ -172,7 +191,7 @@ def run(
     if out is not None and not out.strip():  # an empty --out would be the working directory
         raise ParameterError("--out", "must name a directory (use --out . for this one)", out)
     result = execute(Case.from_toml(case, allow_code_outside=allow_code_outside),
-                     None if out is None else Path(out), quiet=quiet)
+                     None if out is None else Path(out), quiet=quiet, resume=resume)
     if result.status != "completed":
         raise typer.Exit(1)
 

@@ -244,6 +244,9 @@ class Simulation:
             state0 = integrator.prepare(system, state0)
         work = {k: jnp.zeros((), dtype=jnp.float64) for k in WORK_KINDS}
         self.carry0 = (state0, work)
+        #: the loop state after the chunk last yielded by :meth:`run`, from which the loop
+        #: continues: (carry, frames done, stats); ``None`` when the loop stops after it
+        self.resume_point = None
         self._compiled = None
         self.compile_seconds = None
         self.from_cache = False
@@ -275,13 +278,22 @@ class Simulation:
     def __iter__(self):
         return self.run()
 
-    def run(self) -> Iterator[dict]:
-        """Generator of frame chunks; its return value is (final State, stats)."""
+    def run(self, start=None) -> Iterator[dict]:
+        """Generator of frame chunks; its return value is (final State, stats).
+
+        ``start``: a :attr:`resume_point` (carry, frames done, stats) of an earlier run of
+        the same loop to continue from (default: the initial state). After each chunk it
+        yields, :attr:`resume_point` is the loop state the next chunk starts from (``None``
+        when no chunk follows), so that the run can be checkpointed and continued exactly
+        (the carry includes the integrator's solver data)."""
         system, dt, save_every, watch = self.system, self.dt, self.save_every, self.watch
-        carry = self.carry0
-        done = 0
-        stats = {"steps": 0, "max_newton_iterations": 0, "newton_failures": 0,
-                 "status": "ok"}
+        if start is None:
+            carry, done = self.carry0, 0
+            stats = {"steps": 0, "max_newton_iterations": 0, "newton_failures": 0,
+                     "status": "ok"}
+        else:
+            carry, done, stats = start[0], int(start[1]), dict(start[2])
+        self.resume_point = None
         final = carry[0]
         while done < self.n_frames:
             nf = min(self.chunk_frames, self.n_frames - done)
@@ -312,6 +324,7 @@ class Simulation:
                 k, stats["status"] = event
                 frames = {n: v[: k + 1] for n, v in frames.items()}
                 stats["steps"] = (done - nf + k) * save_every
+                self.resume_point = None
                 yield frames
                 break
             if watch:
@@ -321,6 +334,8 @@ class Simulation:
                     stats["max_dt_omega_p"] = max(stats.get("max_dt_omega_p", 0.0),
                                                   float(w.max()) * dt)
             ok = np.isfinite(frames["position"]).all()
+            more = ok and done < self.n_frames
+            self.resume_point = (carry, done, dict(stats)) if more else None
             yield frames
             if not ok:
                 stats["status"] = "diverged (non-finite state)"

@@ -240,6 +240,19 @@ class ResultsWriter:
         if self._pending:
             raise OSError(f"could not write {len(self._pending)} chunk(s) to {self.path}")
 
+    @property
+    def pending(self) -> int:
+        """How many appended chunks are not on disk yet (kept in memory after a failed
+        write, retried at the next chunk)."""
+        return len(self._pending)
+
+    def move_to(self, path) -> None:
+        """Rename the file to ``path`` (``os.replace``: atomic, replacing a file there) and
+        keep appending to it there."""
+        path = Path(path)
+        os.replace(self.path, path)
+        self.path = path
+
     def set_attributes(self, **attrs) -> None:
         """Write global attributes now (e.g. progress notes)."""
         nc4 = _netcdf4()
@@ -278,6 +291,17 @@ def results_path(path) -> Path:
     if p.is_dir():
         p = p / RESULTS_FILE
     return p
+
+
+def saved_frames(path, stop: int) -> dict[str, np.ndarray]:
+    """The first ``stop`` saved states of a results file as written: ``time`` (s) and every
+    variable along ``time`` (no decoding, no fill-value masking), e.g. to copy them into a
+    new file bit for bit."""
+    nc4 = _netcdf4()
+    with nc4.Dataset(path, "r") as ds:
+        ds.set_auto_mask(False)
+        return {name: np.asarray(v[:stop]) for name, v in ds.variables.items()
+                if v.dimensions[:1] == ("time",)}
 
 
 def _writer_gone(attrs) -> bool:
