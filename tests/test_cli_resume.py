@@ -124,6 +124,42 @@ def test_an_interrupted_run_resumes_to_the_uninterrupted_results(case_file, tmp_
     assert not (out / checkpoint.CHECKPOINT_FILE).exists()
 
 
+def test_resuming_continues_the_vtk_series(case_file, tmp_path, engines, capsys):
+    case_file.write_text(CASE + "[output]\nvtk = true\n")
+    assert run(["run", str(case_file), "-o", str(tmp_path / "ref"), "-q"]) == 0
+    out = tmp_path / "cut"
+    _interrupted(case_file, out, engines, capsys)
+    assert run(["run", str(case_file), "--resume", str(out), "-q"]) == 0
+    assert (out / "tube.pvd").read_text() == (tmp_path / "ref" / "tube.pvd").read_text()
+    assert len(list((out / "vtk").glob("*.vtp"))) == 101
+    for name in ("tube_000000.vtp", "tube_000019.vtp", "tube_000020.vtp", "tube_000100.vtp"):
+        assert (out / "vtk" / name).read_text() == (tmp_path / "ref" / "vtk" / name).read_text()
+
+
+def test_a_run_killed_before_its_first_checkpoint_starts_again(case_file, tmp_path, engines,
+                                                                capsys):
+    assert run(["run", str(case_file), "-o", str(tmp_path / "ref"), "-q"]) == 0
+    out = tmp_path / "cut"
+    engines.fail_after = 0
+    assert run(["run", str(case_file), "-o", str(out), "-q"]) == 130
+    engines.fail_after = None
+    assert not (out / checkpoint.CHECKPOINT_FILE).exists()
+    assert run(["run", str(case_file), "--resume", str(out), "-q"]) == 0
+    ds, ref = load(out), load(tmp_path / "ref")
+    assert ds.attrs["status"] == "completed" and "resumed_from_t" not in ds.attrs
+    np.testing.assert_array_equal(ds["position"].values, ref["position"].values)
+
+
+def test_a_checkpoint_of_another_version_is_refused(case_file, tmp_path, engines, capsys):
+    out = tmp_path / "cut"
+    _interrupted(case_file, out, engines, capsys)
+    path = out / checkpoint.CHECKPOINT_FILE
+    meta, leaves = checkpoint.read(path)
+    checkpoint.write(path, leaves=leaves, meta={**meta, "flexitube_version": "0.0.1"})
+    assert run(["run", str(case_file), "--resume", str(out), "-q"]) == 2
+    _one_line_error(capsys, f"--resume: the checkpoint {path} was written by flexitube 0.0.1")
+
+
 def test_resuming_with_another_case_is_refused(case_file, tmp_path, engines, capsys):
     out = tmp_path / "cut"
     _interrupted(case_file, out, engines, capsys)

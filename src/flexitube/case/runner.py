@@ -274,6 +274,12 @@ def _resume_point(case: Case, directory: Path):
     if not where.exists():  # killed before its first chunk was saved: start again
         return 0, None, None
     meta, leaves = checkpoint.read(where)
+    from flexitube import __version__
+
+    if meta.get("flexitube_version") != __version__:
+        raise ParameterError("--resume", f"the checkpoint {where} was written by flexitube "
+                             f"{meta.get('flexitube_version')}, this is {__version__}: resume "
+                             "it with that version, or run the case again without --resume")
     if meta.get("case_sha256") != attrs.get("case_sha256"):
         raise ParameterError("--resume", f"the checkpoint {where} belongs to another run: run "
                              "the case again without --resume")
@@ -319,6 +325,7 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
     the resolved case is compared; :class:`ParameterError` naming ``--resume`` otherwise).
     A completed run is not run again (``already_completed``).
     """
+    from flexitube import __version__
     from flexitube.case import checkpoint
     from flexitube.io.netcdf import RESULTS_FILE, ResultsWriter, load
     from flexitube.io.vtk import VTKSeriesWriter
@@ -402,7 +409,8 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
             state = save_point()
             if state is not None:
                 checkpoint.write(where, leaves=state["leaves"], meta={
-                    "case_sha256": digest, "frames": writer.n_saved, "t": writer.t_last,
+                    "case_sha256": digest, "flexitube_version": __version__,
+                    "frames": writer.n_saved, "t": writer.t_last,
                     "done": state["done"], "stats": state["stats"]})
         if progress is not None and writer.t_last is not None:
             progress(writer.t_last, engine.t_end)
