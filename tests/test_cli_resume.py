@@ -117,11 +117,26 @@ def test_an_interrupted_run_resumes_to_the_uninterrupted_results(case_file, tmp_
     assert run(["run", str(case_file), "--resume", str(out), "-q"]) == 0
     ref, ds = load(tmp_path / "ref"), load(out)
     assert ds.attrs["status"] == "completed"
-    assert ds.attrs["resumed_from_t"] == float(ref["time"][19])
+    assert ds.attrs["resumed_from_time_s"] == float(ref["time"][19])
     assert engines[-1].skip == 2  # the restored checkpoint: two chunks done
     for name in ("time", "position", "velocity", "pressure"):
         np.testing.assert_array_equal(ds[name].values, ref[name].values)
     assert not (out / checkpoint.CHECKPOINT_FILE).exists()
+
+
+def test_a_resumed_run_can_be_interrupted_and_resumed_again(case_file, tmp_path, engines,
+                                                            capsys):
+    assert run(["run", str(case_file), "-o", str(tmp_path / "ref"), "-q"]) == 0
+    out = tmp_path / "cut"
+    _interrupted(case_file, out, engines, capsys, after=2)
+    engines.fail_after = 6
+    assert run(["run", str(case_file), "--resume", str(out), "-q"]) == 130
+    engines.fail_after = None
+    assert load(out).sizes["time"] == 60
+    assert run(["run", str(case_file), "--resume", str(out), "-q"]) == 0
+    ds, ref = load(out), load(tmp_path / "ref")
+    assert ds.attrs["resumed_from_time_s"] == float(ref["time"][59])
+    np.testing.assert_array_equal(ds["position"].values, ref["position"].values)
 
 
 def test_resuming_continues_the_vtk_series(case_file, tmp_path, engines, capsys):
@@ -146,7 +161,7 @@ def test_a_run_killed_before_its_first_checkpoint_starts_again(case_file, tmp_pa
     assert not (out / checkpoint.CHECKPOINT_FILE).exists()
     assert run(["run", str(case_file), "--resume", str(out), "-q"]) == 0
     ds, ref = load(out), load(tmp_path / "ref")
-    assert ds.attrs["status"] == "completed" and "resumed_from_t" not in ds.attrs
+    assert ds.attrs["status"] == "completed" and "resumed_from_time_s" not in ds.attrs
     np.testing.assert_array_equal(ds["position"].values, ref["position"].values)
 
 
@@ -311,7 +326,7 @@ def test_a_killed_run_resumes_to_the_uninterrupted_results_bit_for_bit(tmp_path)
     assert resumed.wait(timeout=600) == 0, resumed.stdout.read()
     a, b = load(tmp_path / "ref"), load(cut)
     assert b.attrs["status"] == "completed"
-    assert b.attrs["resumed_from_t"] == float(a["time"][9])
+    assert b.attrs["resumed_from_time_s"] == float(a["time"][9])
     assert b.sizes["time"] == a.sizes["time"] == 31
     for name, var in a.data_vars.items():
         if "time" in var.dims:

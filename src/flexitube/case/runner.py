@@ -376,7 +376,7 @@ def run_case(case, out=None, *, progress: Callable[[float, float], None] | None 
         with load(path, require_frames=False) as old:
             created = old.attrs.get("created")
         if resumed_from is not None:
-            attrs |= {"resumed_from_t": resumed_from, "resumed_at": _now_utc()}
+            attrs |= {"resumed_from_time_s": resumed_from, "resumed_at": _now_utc()}
         tmp = directory / f".{RESULTS_FILE}.resume.tmp"
         writer = ResultsWriter(tmp, static=engine.static, attrs=attrs,
                                fields=case.output.fields)
