@@ -197,6 +197,10 @@ def test_resuming_a_completed_run_leaves_it_as_it_is(case_file, tmp_path, engine
     assert run(["run", str(case_file), "--resume", str(out)]) == 0
     assert "already completed (101 saved states): nothing to resume" in capsys.readouterr().out
     assert (out / "results.nc").read_bytes() == before
+    other = tmp_path / "other.toml"
+    other.write_text(CASE.replace("duration = 2.0", "duration = 3.0"))
+    assert run(["run", str(other), "--resume", str(out), "-q"]) == 2
+    _one_line_error(capsys, f"--resume: {out} holds a run of another case")
 
 
 def test_a_run_still_being_written_is_not_resumed(case_file, tmp_path, engines, capsys):
@@ -204,6 +208,13 @@ def test_a_run_still_being_written_is_not_resumed(case_file, tmp_path, engines, 
     out.mkdir()
     # a results file whose writer (this process) is alive: status running
     ResultsWriter(out / "results.nc", static=fake.static(), attrs={"case_name": "x"})
+    assert run(["run", str(case_file), "--resume", str(out), "-q"]) == 2
+    _one_line_error(capsys, f"--resume: the results in {out} were not written by a run that "
+                    "can be resumed")
+    from flexitube.case import Case
+
+    ResultsWriter(out / "results.nc", static=fake.static(), attrs={
+        "case_sha256": checkpoint.case_hash(Case.from_toml(case_file))})
     assert run(["run", str(case_file), "--resume", str(out), "-q"]) == 2
     _one_line_error(capsys, f"--resume: the run in {out} is still running (process "
                     f"{os.getpid()}")
@@ -289,12 +300,13 @@ def _frames_on_disk(path: Path) -> int:
 
 def test_a_killed_run_resumes_to_the_uninterrupted_results_bit_for_bit(tmp_path):
     """SIGKILL after the third chunk reached results.nc (15 frames) and before its checkpoint
-    was written: the resumed run drops those 5 frames, continues from the checkpoint of
-    the second chunk (t = 0.18 s) and its file equals an uninterrupted run's in every
-    saved frame and field, exactly: the continuation gets the loop state bit for bit
-    (including the chord Newton's factorised matrix and the predictor's history) and runs
-    the same compiled loop, so not even round-off differs. (Restarting from the saved
-    frame's state alone, with fresh solver data, would differ at the Newton tolerance.)"""
+    was written (the child pauses 3 s there): the resumed run drops those frames, continues
+    from the checkpoint of the second chunk (t = 0.18 s) and its file equals an
+    uninterrupted run's in every saved frame and field, exactly: the continuation gets the
+    loop state bit for bit (including the chord Newton's factorised matrix and the
+    predictor's history) and runs the same compiled loop, so not even round-off differs.
+    (Restarting from the saved frame's state alone, with fresh solver data, differs by
+    6e-11 m in this case: at the Newton tolerance, not at round-off.)"""
     case = tmp_path / "ringing.toml"
     case.write_text(RINGING)
     env = {**os.environ, "FLEXITUBE_CACHE_DIR": str(tmp_path / "jax-cache"),
@@ -308,7 +320,7 @@ def test_a_killed_run_resumes_to_the_uninterrupted_results_bit_for_bit(tmp_path)
     ref = cli("--out", str(tmp_path / "ref"))  # compiles, filling the shared cache
     assert ref.wait(timeout=600) == 0, ref.stdout.read()
     cut = tmp_path / "cut"
-    child = cli("--out", str(cut), pause=1.5)
+    child = cli("--out", str(cut), pause=3.0)
     deadline = time.monotonic() + 600
     while _frames_on_disk(cut / "results.nc") < 15:
         assert child.poll() is None, child.stdout.read()
@@ -318,15 +330,16 @@ def test_a_killed_run_resumes_to_the_uninterrupted_results_bit_for_bit(tmp_path)
     child.wait(timeout=60)
     killed = load(cut)
     assert killed.attrs["status"] == "interrupted" and "SIGKILL" in killed.attrs["error"]
-    assert killed.sizes["time"] == 15
     meta, _ = checkpoint.read(cut / checkpoint.CHECKPOINT_FILE)
-    assert meta["frames"] == 10  # the third chunk's checkpoint was never written
+    # the chunk on disk past the checkpoint is dropped (15 and 10 unless the machine stalled
+    # the test for the child's whole pause)
+    assert meta["frames"] < killed.sizes["time"] and meta["frames"] % 5 == 0
 
     resumed = cli("--resume", str(cut))
     assert resumed.wait(timeout=600) == 0, resumed.stdout.read()
     a, b = load(tmp_path / "ref"), load(cut)
     assert b.attrs["status"] == "completed"
-    assert b.attrs["resumed_from_time_s"] == float(a["time"][9])
+    assert b.attrs["resumed_from_time_s"] == float(a["time"][meta["frames"] - 1])
     assert b.sizes["time"] == a.sizes["time"] == 31
     for name, var in a.data_vars.items():
         if "time" in var.dims:

@@ -244,6 +244,7 @@ def _resume_point(case: Case, directory: Path):
     that it may be continued: its results file exists, was started from this case and was
     not completed (:class:`ParameterError` naming ``--resume`` otherwise; a completed run is
     returned as frames None)."""
+    from flexitube import __version__
     from flexitube.case import checkpoint
     from flexitube.io.netcdf import RESULTS_FILE, load
 
@@ -259,23 +260,25 @@ def _resume_point(case: Case, directory: Path):
     on_file = int(ds.sizes.get("time", 0))
     ds.close()
     status = attrs.get("status")
+    if "case_sha256" not in attrs:
+        raise ParameterError("--resume", f"the results in {directory} were not written by a "
+                             "run that can be resumed (no case_sha256 attribute: an older "
+                             "flexitube or another program)")
+    if attrs["case_sha256"] != checkpoint.case_hash(case):
+        raise ParameterError("--resume", f"{directory} holds a run of another case "
+                             f"({attrs.get('case_name', '?')!r} from "
+                             f"{attrs.get('case_file') or 'a dict'}, other values): resume it "
+                             "with the case (and --set options) it was started with")
     if status == "completed":
         return None, None, None
     if status == "running":
         raise ParameterError("--resume", f"the run in {directory} is still running (process "
                              f"{attrs.get('writer_pid')} on {attrs.get('writer_host')}): stop "
                              "it first")
-    if attrs.get("case_sha256") != checkpoint.case_hash(case):
-        raise ParameterError("--resume", f"{directory} holds a run of another case "
-                             f"({attrs.get('case_name', '?')!r} from "
-                             f"{attrs.get('case_file') or 'a dict'}, other values): resume it "
-                             "with the case (and --set options) it was started with")
     where = directory / checkpoint.CHECKPOINT_FILE
     if not where.exists():  # killed before its first chunk was saved: start again
         return 0, None, None
     meta, leaves = checkpoint.read(where)
-    from flexitube import __version__
-
     if meta.get("flexitube_version") != __version__:
         raise ParameterError("--resume", f"the checkpoint {where} was written by flexitube "
                              f"{meta.get('flexitube_version')}, this is {__version__}: resume "

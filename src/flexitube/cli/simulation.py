@@ -114,7 +114,8 @@ def execute(case, out: Path | None, *, quiet: bool = False, engine=None,
 
         where = resume if resume is not None else case.results_dir(out)
         how = "terminated" if isinstance(exc, Terminated) else "interrupted"
-        console.print(f"{how}: the results saved so far are in {where}")
+        console.print(f"{how}: the results saved so far are in {where} (--resume continues "
+                      "the run)")
         raise typer.Exit(143 if isinstance(exc, Terminated) else 130) from None
     finally:
         reporter.close()
