@@ -178,7 +178,7 @@ def run(
         Path | None,
         typer.Option(
             "--resume",
-            metavar="<dir>",
+            metavar="<path>",
             help="Continue the interrupted run (Ctrl-C, SIGTERM, SIGKILL, a crash) in this "
                  "results directory from its last checkpoint, with the case it was started "
                  "with; replaces --out. The results equal an uninterrupted run's. A "
