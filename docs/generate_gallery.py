@@ -29,7 +29,7 @@ SECOND_FIGURE = {"travelling_wave": "spacetime", "ring_with_flow": "energy"}
 #: displacement factor of the snapshots and the animation where the motion is too small to
 #: see (the ring's 3 mm ovalling); the figures say so. The hanging hose is drawn with gravity
 #: down the page and the travelling wave in its co-moving frame without being asked.
-EXAGGERATE = {"ring_with_flow": 50.0}
+EXAGGERATE = {"ring_with_flow": 15.0}
 
 
 def _case(path: Path, fast: bool):
