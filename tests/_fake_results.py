@@ -125,3 +125,15 @@ class FakeEngine:
                 raise KeyboardInterrupt
             callback(c)
         return None
+
+
+#: the body of a small case file (the defaults' garden hose above its critical speed) for
+#: the command-line tests that run it on :class:`FakeEngine`
+HOSE_CASE = """\
+[fluid]
+speed = 5.0
+[initial]
+perturbation = 0.001
+[run]
+duration = 2.0
+"""

@@ -22,15 +22,7 @@ from flexitube.case import checkpoint, runner
 from flexitube.cli import run
 from flexitube.io.netcdf import ResultsWriter, load
 
-CASE = """\
-title = "resumed hose"
-[fluid]
-speed = 5.0
-[initial]
-perturbation = 0.001
-[run]
-duration = 2.0
-"""
+CASE = 'title = "resumed hose"\n' + fake.HOSE_CASE
 
 
 @pytest.fixture(autouse=True)
@@ -255,7 +247,7 @@ def test_the_checkpoint_is_replaced_atomically(tmp_path, monkeypatch):
 # the real simulator, killed outright
 
 RINGING = """\
-title = "empty hose ringing"
+title = "empty hose, killed and resumed"
 [tube]
 length = 0.5
 [fluid]

@@ -14,15 +14,7 @@ from flexitube.case import runner
 from flexitube.cli import run
 from flexitube.io.netcdf import ResultsWriter, load
 
-CASE = """\
-title = "cli hose"
-[fluid]
-speed = 5.0
-[initial]
-perturbation = 0.001
-[run]
-duration = 2.0
-"""
+CASE = 'title = "cli hose"\n' + fake.HOSE_CASE
 
 
 @pytest.fixture
