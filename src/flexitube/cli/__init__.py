@@ -68,6 +68,10 @@ def _register() -> None:
                     waves.waves):
         app.command(cls=Command)(command)
 
+    from flexitube.cli import sweep
+
+    app.command(cls=Command)(sweep.sweep)
+
 
 _register()
 

@@ -14,7 +14,7 @@ from typer.core import TyperCommand, TyperGroup
 #: ``flexitube --help`` lists the commands in this order (others, if any, after them): a case
 #: is run, linearised, checked; results are drawn and exported; then the tools that take no
 #: case file.
-ORDER = ("run", "modes", "critical", "check", "demo", "plot", "animate", "view", "vtk",
+ORDER = ("run", "modes", "critical", "check", "demo", "sweep", "plot", "animate", "view", "vtk",
          "stability", "waves")
 
 

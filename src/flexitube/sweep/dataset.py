@@ -1,0 +1,169 @@
+"""The results of a sweep: ``sweep.nc``, one ``xarray.Dataset`` indexed by the swept keys.
+
+A grid sweep has one dimension per swept key (its values the coordinate, with the key's
+``units``); a sampled sweep has a ``sample`` dimension with each sampled key a coordinate
+along it; a sweep of both has the grid dimensions and then ``sample``. Every case has an
+entry from the start: ``status`` is ``pending`` until it has run, then ``completed`` or
+``failed`` (with a one-line ``reason``). Numbers of a case that did not produce them are
+NaN. The file is replaced atomically (written beside it, then renamed), so a reader or a
+crash never sees half a file.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from flexitube.errors import ParameterError
+
+SWEEP_FILE = "sweep.nc"
+DEFINITION_FILE = "sweep.json"
+CASES_DIR = "cases"
+SUMMARY_FILE = "summary.json"
+
+#: per analysis: the numeric quantities of a case summary → (units, long name)
+QUANTITIES = {
+    "run": {
+        "frequency": ("Hz", "oscillation frequency of the monitored point"),
+        "amplitude": ("m", "half peak-to-peak lateral motion over the final window"),
+        "growth_rate": ("s-1", "envelope growth rate (< 0 decaying)"),
+        "deflection": ("m", "final static displacement of the monitored point"),
+        "energy_budget_error": ("1", "max |B(t) - B(0)| of the energy budget B, relative to "
+                                "the energies involved"),
+    },
+    "modes": {
+        "frequency": ("Hz", "frequency of the least stable mode"),
+        "growth_rate": ("s-1", "growth rate Re(lambda) of the least stable mode (> 0 grows)"),
+        "damping_ratio": ("1", "damping ratio of the least stable mode"),
+    },
+    "critical": {
+        "critical_value": (None, "critical value of the searched parameter (NaN: stable "
+                           "over the interval)"),
+        "frequency": ("Hz", "frequency of the critical mode (0: divergence)"),
+    },
+}
+
+#: per analysis: the text quantities → long name
+TEXTS = {
+    "run": {"kind": "what happened: stable, oscillating, fluttering, diverged, unresolved, "
+                    "failed"},
+    "modes": {"kind": "stability of the equilibrium: stable, flutter or divergence",
+              "mode_kind": "kind of the least stable mode: bending, torsion, axial, shear"},
+    "critical": {"kind": "how stability is lost: flutter, divergence, or stable (not lost "
+                         "over the interval)"},
+}
+
+ANALYSES = tuple(QUANTITIES)
+
+
+def key_unit(case, key: str) -> str:
+    """The unit of the dotted case ``key`` (UDUNITS-like, "" when dimensionless or not a
+    number), read from the case schema."""
+    from flexitube.case.case import _unit
+
+    return _unit(tuple(part.split("[")[0] for part in key.split(".")))
+
+
+def new_dataset(design, what: str, *, units: dict[str, str], attrs: dict):
+    """The Dataset of a sweep with every case ``pending``: the coordinates of ``design``
+    (a :class:`flexitube.sweep.spec.Design`; ``units`` of each key), the quantities of
+    ``what`` (:data:`QUANTITIES`, :data:`TEXTS`), ``status``, ``reason``, ``wall_time`` (s)
+    and ``case`` (the number of each case's directory ``cases/<case>``)."""
+    import xarray as xr
+
+    dims, shape = design.dims, design.shape
+    coords = {}
+    for v in design.grid:
+        coords[v.key] = xr.Variable((v.key,), np.asarray(v.values),
+                                    {"units": units.get(v.key, ""), "long_name": v.key,
+                                     "spec": v.spec})
+    if design.sampled:
+        coords["sample"] = ("sample", np.arange(len(design.samples)))
+        for j, v in enumerate(design.sampled):
+            coords[v.key] = xr.Variable(("sample",), design.samples[:, j],
+                                        {"units": units.get(v.key, ""), "long_name": v.key,
+                                         "spec": v.spec})
+    data = {}
+    for name, (unit, long_name) in QUANTITIES[what].items():
+        if unit is None:
+            unit = attrs.get("critical_units", "")
+        data[name] = (dims, np.full(shape, np.nan), {"units": unit, "long_name": long_name})
+    for name, long_name in TEXTS[what].items():
+        data[name] = (dims, np.full(shape, "", dtype=object), {"long_name": long_name})
+    data["status"] = (dims, np.full(shape, "pending", dtype=object),
+                      {"long_name": "pending, completed or failed"})
+    data["reason"] = (dims, np.full(shape, "", dtype=object),
+                      {"long_name": "one-line reason of a failure"})
+    data["wall_time"] = (dims, np.full(shape, np.nan),
+                         {"units": "s", "long_name": "wall time of the case"})
+    data["case"] = (dims, np.arange(design.size).reshape(shape),
+                    {"long_name": "number of the case (its directory cases/<case>)"})
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def record(ds, index: int, summary: dict) -> None:
+    """Put the summary of case number ``index`` (a dict of :func:`flexitube.sweep.execute.
+    run_one`) into ``ds`` in place."""
+    where = np.unravel_index(index, ds["case"].shape)
+    for name in ds.data_vars:
+        if name == "case" or name not in summary:
+            continue
+        value = summary[name]
+        if ds[name].dtype == object:
+            ds[name].values[where] = "" if value is None else str(value)
+        else:
+            ds[name].values[where] = np.nan if value is None else float(value)
+
+
+def write(ds, directory) -> Path:
+    """Write ``ds`` to ``directory/sweep.nc`` atomically (a temporary file renamed over it);
+    returns the path."""
+    from flexitube.io.netcdf import _netcdf4
+
+    _netcdf4()
+    path = Path(directory) / SWEEP_FILE
+    tmp = path.with_name(f".{SWEEP_FILE}.{os.getpid()}.tmp")
+    counts = {s: int(np.sum(ds["status"].values == s)) for s in ("completed", "failed",
+                                                               "pending")}
+    out = ds.copy()
+    out.attrs.update({f"cases_{k}": v for k, v in counts.items()})
+    encoding = {name: {"dtype": str} for name in out.variables if out[name].dtype == object}
+    try:
+        out.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def is_sweep(path) -> bool:
+    """Whether ``path`` is a sweep directory (holds ``sweep.nc``) or a ``sweep.nc`` file."""
+    p = Path(path)
+    return (p.is_dir() and (p / SWEEP_FILE).is_file()) or (p.is_file() and p.name == SWEEP_FILE)
+
+
+def load_sweep(path):
+    """Read a sweep's ``sweep.nc`` (or a sweep directory) into memory as an
+    ``xarray.Dataset``; ParameterError (RESULTS) when it is missing or unreadable."""
+    import xarray as xr
+
+    from flexitube.io.netcdf import _netcdf4
+
+    p = Path(path)
+    if p.is_dir():
+        p = p / SWEEP_FILE
+    if not p.is_file():
+        raise ParameterError("RESULTS", "no sweep.nc here", str(path))
+    _netcdf4()
+    try:
+        ds = xr.load_dataset(p)
+    except (OSError, ValueError) as exc:
+        reason = " ".join(str(exc).split())[:200]
+        raise ParameterError("RESULTS", f"not a readable netCDF file ({reason})",
+                             str(p)) from None
+    if "status" not in ds or ds.attrs.get("sweep_what") not in ANALYSES:
+        raise ParameterError("RESULTS", "is a netCDF file but not a flexitube sweep", str(p))
+    return ds
