@@ -65,11 +65,11 @@ def sweep(
     base = Case.from_toml(case, allow_code_outside=allow_code_outside)
     s = prepare(base, varies, what, samples=samples, seed=seed, param=param)
     console = Console(stderr=True, highlight=False)
-    reporter = None if quiet else SweepProgress(f"sweep {base.name}", console=console)
-    if reporter is not None:
-        where = scheduler or "a local cluster"
-        reporter.message(f"[bold]flexitube sweep[/bold] {escape(base.name)}: {s.size} cases "
-                         f"({what}) on {escape(where)}")
+    where = scheduler or "a local cluster"
+    header = (f"[bold]flexitube sweep[/bold] {escape(base.name)}: {s.size} cases ({what}) on "
+              f"{escape(where)}")
+    reporter = None if quiet else SweepProgress(f"sweep {base.name}", console=console,
+                                                header=header)
     try:
         result = run_sweep(s, Path(out), scheduler=scheduler, workers=workers,
                            restart=restart, progress=reporter)

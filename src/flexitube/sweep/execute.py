@@ -80,7 +80,10 @@ def prepare(base, varies: list[Vary], what: str = "run", *, samples: int | None 
     if seed < 0:
         raise ParameterError("--seed", "must be >= 0", seed)
     for v in varies:
-        base.get(v.key)  # an unknown key: one line naming it, with the closest key
+        try:
+            base.get(v.key)  # an unknown key: one line naming it, with the closest key
+        except ParameterError as exc:
+            raise ParameterError(f"--vary {exc.name}", exc.allowed, exc.got) from None
     if what == "critical":
         param = param or base.critical.param
         base.numeric(param)
@@ -334,7 +337,7 @@ class _Cluster:
             self.client = Client(self.cluster)
         else:
             try:
-                self.client = Client(self.address, timeout=10)
+                self.client = Client(self.address, timeout=5)
             except (OSError, TimeoutError, ValueError) as exc:
                 raise ParameterError("--scheduler", "cannot connect to a Dask scheduler "
                                      f"there ({one_line(str(exc), 160)})",

@@ -16,16 +16,19 @@ class SweepProgress:
     ``console``: a rich Console (default: standard error); ``live`` forces the live bar
     (True) or the plain lines (False), by default the bar where the console is a terminal.
     Plain lines are written every ``fraction`` of the cases and at least every
-    ``interval`` s of wall time (when a case finishes)."""
+    ``interval`` s of wall time (when a case finishes). ``header`` (rich markup) is printed
+    by :meth:`start`, once the sweep directory is accepted."""
 
     def __init__(self, name: str, *, console=None, live: bool | None = None,
-                 fraction: float = 0.1, interval: float = 30.0, clock=time.perf_counter):
+                 fraction: float = 0.1, interval: float = 30.0, clock=time.perf_counter,
+                 header: str | None = None):
         if console is None:
             from rich.console import Console
 
             console = Console(stderr=True, highlight=False)
         self.console = console
         self.name = name
+        self.header = header
         self.live = (console.is_terminal or console.is_jupyter) if live is None else live
         self.fraction, self.interval, self._clock = fraction, interval, clock
         self.total = self.done = self.failed = 0
@@ -41,6 +44,8 @@ class SweepProgress:
         """``total`` cases to run now; ``skipped`` finished in an earlier run."""
         self.total = total
         self._start = self._last = self._clock()
+        if self.header:
+            self.message(self.header)
         if skipped:
             self.message(f"  {skipped} cases finished earlier are kept; {total} to run")
         if self.live and total:

@@ -1,0 +1,341 @@
+"""``flexitube sweep``: --vary specs, the design of the cases, the Dask runs, sweep.nc,
+failures, resuming, an external scheduler, the sweep plot.
+
+The cluster tests share one sweep (``--what critical`` of a 4-element pinned pipe, a few
+seconds a case once compiled) and a persistent compilation cache, so that each new set
+of worker processes loads the compiled code instead of compiling it again.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from flexitube.case import Case
+from flexitube.cli import run
+from flexitube.errors import ParameterError
+from flexitube.sweep import dataset as sweepdata
+from flexitube.sweep.execute import prepare, run_one, run_sweep
+from flexitube.sweep.progress import SweepProgress
+from flexitube.sweep.spec import design, parse_varies, parse_vary
+
+ROOT = Path(__file__).resolve().parents[1]
+
+BASE = (ROOT / "examples" / "pinned_pipe_divergence.toml").read_text().replace(
+    "elements = 30", "elements = 4")
+
+#: the shared sweep: 2 × 2 cases; critical.high = 0 = critical.low fails at once
+VARY = ["tube.youngs_modulus=[1e6, 2e6]", "critical.high=[3.0, 0.0]"]
+
+
+@pytest.fixture(scope="module")
+def base_file(tmp_path_factory):
+    p = tmp_path_factory.mktemp("sweep_case") / "pipe.toml"
+    p.write_text(BASE)
+    return p
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _shared_compilation_cache(tmp_path_factory):
+    old = os.environ.get("FLEXITUBE_CACHE_DIR")
+    os.environ["FLEXITUBE_CACHE_DIR"] = str(tmp_path_factory.mktemp("jax_cache"))
+    yield
+    if old is None:
+        os.environ.pop("FLEXITUBE_CACHE_DIR", None)
+    else:
+        os.environ["FLEXITUBE_CACHE_DIR"] = old
+
+
+def _one_line_error(capsys, *parts):
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("flexitube: error: "), err
+    for part in parts:
+        assert part in err, err
+    return err
+
+
+# ---------------------------------------------------------------------------------------------
+# specs and the design
+
+
+def test_ranges_lists_and_distributions_parse():
+    v = parse_vary("fluid.speed=2:8:25")
+    assert v.key == "fluid.speed" and len(v.values) == 25
+    assert v.values[0] == 2.0 and v.values[-1] == 8.0 and v.values[1] == pytest.approx(2.25)
+    assert parse_vary("discretisation.elements=4:8:5").values == (4, 5, 6, 7, 8)
+    assert all(isinstance(x, float) for x in parse_vary("fluid.speed=4:8:3").values) is False
+    assert parse_vary("fluid.speed=4.0:8:3").values == (4.0, 6.0, 8.0)
+    assert parse_vary("fluid.speed=[2, 4, 8]").values == (2, 4, 8)
+    assert parse_vary('boundary.end=["free", "pinned"]').values == ("free", "pinned")
+    assert parse_vary("loads.gravity[2]=[-9.81, 0]").key == "loads.gravity[2]"
+    n = parse_vary("tube.youngs_modulus=normal(5e6, 2e5)")
+    assert n.sampled and n.distribution == ("normal", (5e6, 2e5))
+    assert parse_vary("fluid.speed = uniform(2, 8)").distribution == ("uniform", (2.0, 8.0))
+    assert parse_vary("tube.length=lognormal(1, 0.1)").ppf(np.array([0.5]))[0] == (
+        pytest.approx(1.0))
+
+
+@pytest.mark.parametrize("text", [
+    "fluid.speed", "fluid.speed=", "=2:8:3", "fluid.speed=2:8", "fluid.speed=2:8:0",
+    "fluid.speed=2:8:1", "fluid.speed=a:b:3", "fluid.speed=[]", "fluid.speed=[1, [2]]",
+    "fluid.speed=[1, 1]", "fluid.speed=[1, 'a']", "fluid.speed=gamma(1, 2)",
+    "fluid.speed=normal(1, 0)", "fluid.speed=uniform(3, 2)", "fluid.speed=lognormal(-1, 1)",
+    "fluid.speed=normal(1)", "flu id=1:2:3", "fluid.speed=[1, nan]",
+])
+def test_bad_specs_are_one_line_errors_naming_vary(text):
+    with pytest.raises(ParameterError) as info:
+        parse_vary(text)
+    msg = str(info.value)
+    assert msg.startswith("--vary: ") and "\n" not in msg and "LOW:HIGH:N" in msg
+
+
+def test_latin_hypercube_has_one_sample_in_each_stratum():
+    varies = parse_varies(["tube.youngs_modulus=normal(5e6, 2e5)", "fluid.speed=uniform(2, 8)",
+                           "tube.length=lognormal(1, 0.2)"])
+    n = 40
+    d = design(varies, samples=n, seed=7)
+    assert d.samples.shape == (n, 3) and d.dims == ("sample",) and d.size == n
+    cdfs = [stats.norm(5e6, 2e5).cdf, stats.uniform(2, 6).cdf, stats.lognorm(s=0.2).cdf]
+    for j, cdf in enumerate(cdfs):
+        strata = np.floor(cdf(d.samples[:, j]) * n).astype(int)
+        assert sorted(strata) == list(range(n))  # each of the n strata exactly once
+    again = design(varies, samples=n, seed=7).samples
+    np.testing.assert_array_equal(again, d.samples)  # the seed fixes the samples
+    assert not np.allclose(design(varies, samples=n, seed=8).samples, d.samples)
+
+
+def test_grid_times_samples_in_c_order():
+    varies = parse_varies(["fluid.speed=[1, 2, 3]", "tube.youngs_modulus=normal(5e6, 1e5)",
+                           "loads.external_damping=[0.1, 0.2]"])
+    d = design(varies, samples=4, seed=0)
+    assert d.dims == ("fluid.speed", "loads.external_damping", "sample")
+    assert d.shape == (3, 2, 4) and d.size == 24
+    v = d.values(1 * 8 + 1 * 4 + 2)  # speed 2, damping 0.2, sample 2
+    assert v["fluid.speed"] == 2 and v["loads.external_damping"] == 0.2
+    assert v["tube.youngs_modulus"] == d.samples[2, 0]
+    assert d.overrides(0)[:2] == ["fluid.speed=1", "loads.external_damping=0.1"]
+    with pytest.raises(ParameterError, match="^--samples: is required"):
+        design(parse_varies(["fluid.speed=uniform(1, 2)"]))
+    with pytest.raises(ParameterError, match="^--samples: applies only"):
+        design(parse_varies(["fluid.speed=1:2:3"]), samples=3)
+    with pytest.raises(ParameterError, match="^--vary: each key may be varied once"):
+        parse_varies(["fluid.speed=1:2:3", "fluid.speed=[4]"])
+
+
+def test_every_case_is_validated_before_work(base_file, tmp_path, capsys):
+    base = Case.from_toml(base_file)
+    with pytest.raises(ParameterError, match=r"^tube\.youngs_modulus: must be > 0 Pa in case 1 "
+                       r"of the sweep \(tube\.youngs_modulus=-1"):
+        prepare(base, parse_varies(["tube.youngs_modulus=[1e6, -1]"]), "modes")
+    out = tmp_path / "never"
+    assert run(["sweep", str(base_file), "--vary", "tube.youngs_modulus=[1e6, -1]",
+                "--out", str(out)]) == 2
+    _one_line_error(capsys, "tube.youngs_modulus: must be > 0", "case 1 of the sweep")
+    assert not out.exists()
+    assert run(["sweep", str(base_file), "--vary", "fluid.sped=1:2:3", "--out", str(out)]) == 2
+    _one_line_error(capsys, "--vary fluid.sped: unknown case key; did you mean 'speed'?")
+    assert run(["sweep", str(base_file), "--vary", "fluid.speed=1:2", "--out", str(out)]) == 2
+    _one_line_error(capsys, "--vary: must be KEY=SPEC")
+    assert run(["sweep", str(base_file), "--vary", "fluid.speed=[1, 2]", "--what", "critical",
+                "--out", str(out)]) == 2
+    _one_line_error(capsys, "--param: is varied by --vary")
+    assert run(["sweep", str(base_file), "--vary", "fluid.speed=[1, 2]", "--what", "nothing",
+                "--out", str(out)]) == 2
+    _one_line_error(capsys, "--what: must be one of run, modes, critical")
+    assert not out.exists()
+
+
+def test_run_one_summarises_a_run_and_records_failures(base_file, tmp_path, monkeypatch):
+    import _fake_results as fake
+    from flexitube.case import runner
+
+    monkeypatch.setattr(runner, "default_engine",
+                        lambda case: fake.FakeEngine(t_end=case.run.duration))
+    task = {"index": 0, "text": BASE, "path": str(base_file), "allow_code_outside": False,
+            "overrides": ["fluid.speed=5.0"], "values": {"fluid.speed": 5.0}, "what": "run",
+            "param": None, "directory": str(tmp_path / "cases" / "0"), "digest": "d"}
+    s = run_one(task)
+    assert s["status"] == "completed" and s["kind"] == "fluttering"
+    assert s["frequency"] == pytest.approx(2.5, rel=0.02) and s["amplitude"] > 0
+    assert json.loads((tmp_path / "cases" / "0" / "summary.json").read_text()) == s
+    assert (tmp_path / "cases" / "0" / "results.nc").is_file()
+    monkeypatch.setattr(runner, "default_engine", lambda case: fake.FakeEngine(
+        t_end=case.run.duration, fail_after=2, failure="Newton did not converge at t = 0.4 s"))
+    s = run_one(task | {"directory": str(tmp_path / "cases" / "1")})
+    assert s["status"] == "failed" and s["reason"] == "Newton did not converge at t = 0.4 s"
+
+    def broken(case):
+        raise RuntimeError("boom\nsecond line")
+
+    monkeypatch.setattr(runner, "default_engine", broken)
+    s = run_one(task | {"directory": str(tmp_path / "cases" / "2")})
+    assert s["status"] == "failed" and s["kind"] == "failed"
+    assert s["reason"] == "RuntimeError: boom\\nsecond line"
+
+
+def test_plain_progress_lines_with_eta():
+    from rich.console import Console
+
+    console = Console(file=__import__("io").StringIO(), width=200)
+    now = [0.0]
+    p = SweepProgress("sweep", console=console, live=False, clock=lambda: now[0],
+                      header="flexitube sweep x: 10 cases")
+    p.start(10, 3)
+    for i in range(10):
+        now[0] += 2.0
+        p.advance({"status": "failed" if i == 0 else "completed"})
+    p.close()
+    lines = console.file.getvalue().splitlines()
+    assert lines[0] == "flexitube sweep x: 10 cases"
+    assert lines[1] == "  3 cases finished earlier are kept; 10 to run"
+    assert lines[2] == "  1 / 10 cases (10 %), 1 failed, 2.0 s elapsed, about 18.0 s left"
+    assert lines[-1] == "  10 / 10 cases (100 %), 1 failed, 20.0 s elapsed"
+    assert len(lines) == 12
+
+
+# ---------------------------------------------------------------------------------------------
+# on a cluster
+
+
+def _cli_sweep(base_file, out, *extra):
+    return run(["sweep", str(base_file), *sum((["--vary", v] for v in VARY), []),
+                "--what", "critical", "--out", str(out), "-q", *extra])
+
+
+@pytest.fixture(scope="module")
+def local_sweep(base_file, tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweeps") / "local"
+    start = time.perf_counter()
+    assert _cli_sweep(base_file, out, "--workers", "2") == 0
+    return out, time.perf_counter() - start
+
+
+def _same(a, b):
+    """Two sweep datasets equal but for the wall times and the definition's paths."""
+    assert a.sizes == b.sizes
+    for name in a.variables:
+        if name == "wall_time":
+            continue
+        x, y = a[name].values, b[name].values
+        if x.dtype.kind == "f":
+            np.testing.assert_allclose(x, y, rtol=1e-9, equal_nan=True)
+        else:
+            np.testing.assert_array_equal(x, y)
+
+
+def test_sweep_on_a_local_cluster_equals_each_case_alone(local_sweep, base_file):
+    from flexitube.case.build import critical_value
+
+    out, _ = local_sweep
+    ds = sweepdata.load_sweep(out)
+    assert ds.attrs["sweep_what"] == "critical" and ds.attrs["critical_param"] == "fluid.speed"
+    assert ds["critical_value"].attrs["units"] == "m/s"
+    assert ds["tube.youngs_modulus"].attrs["units"] == "Pa"
+    assert list(ds.dims) == ["tube.youngs_modulus", "critical.high"]
+    base = Case.from_toml(base_file)
+    for E in (1e6, 2e6):
+        alone = critical_value(base.with_overrides([f"tube.youngs_modulus={E}"]), "fluid.speed")
+        row = ds.sel({"tube.youngs_modulus": E, "critical.high": 3.0})
+        assert str(row["status"].values) == "completed"
+        assert str(row["kind"].values) == alone.kind
+        np.testing.assert_allclose(float(row["critical_value"]), alone.value, rtol=1e-9)
+        np.testing.assert_allclose(float(row["frequency"]), alone.frequency_hz, rtol=1e-9,
+                                   atol=1e-12)
+        case_dir = out / "cases" / str(int(row["case"]))
+        assert json.loads((case_dir / "critical.json").read_text())["value"] == pytest.approx(
+            alone.value, rel=1e-9)
+
+
+def test_a_failing_case_is_recorded_and_does_not_stop_the_sweep(local_sweep):
+    out, _ = local_sweep
+    ds = sweepdata.load_sweep(out)
+    bad = ds.sel({"critical.high": 0.0})
+    assert list(bad["status"].values) == ["failed", "failed"]
+    assert all(r == "--high: must differ from the lower end (0), got 0.0"
+               for r in bad["reason"].values)
+    assert np.isnan(bad["critical_value"].values).all()
+    assert ds.attrs["cases_completed"] == 2 and ds.attrs["cases_failed"] == 2
+    assert ds.attrs["cases_pending"] == 0
+
+
+def test_resume_skips_finished_cases_and_refuses_another_definition(local_sweep, base_file,
+                                                                    tmp_path, capsys):
+    import shutil
+
+    src, _ = local_sweep
+    out = tmp_path / "resumed"
+    shutil.copytree(src, out)
+    before = sweepdata.load_sweep(out)
+    base = Case.from_toml(base_file)
+    sweep = prepare(base, parse_varies(VARY), "critical")
+    result = run_sweep(sweep, out)
+    assert (result.ran, result.skipped) == (0, 4)
+    (out / "cases" / "3" / "summary.json").unlink()  # a case that had not finished
+    result = run_sweep(sweep, out, workers=1)
+    assert (result.ran, result.skipped, result.failed) == (1, 3, 2)
+    _same(sweepdata.load_sweep(out), before)
+    capsys.readouterr()
+    assert run(["sweep", str(base_file), "--vary", "critical.high=[0.0]", "--what",
+                "critical", "--out", str(out)]) == 2
+    _one_line_error(capsys, "--out: holds a sweep of another definition", "--restart")
+    assert run(["sweep", str(base_file), "--vary", "critical.high=[0.0]", "--what",
+                "critical", "--out", str(out), "--restart", "-q", "--workers", "1"]) == 0
+    assert sorted(p.name for p in (out / "cases").iterdir()) == ["0"]
+    ds = sweepdata.load_sweep(out)
+    assert ds.sizes == {"critical.high": 1} and str(ds["status"].values[0]) == "failed"
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_an_external_scheduler_gives_the_same_dataset(local_sweep, base_file, tmp_path):
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(
+        [str(ROOT / "src"), *filter(None, [os.environ.get("PYTHONPATH")])]))
+    dask = [sys.executable, "-m", "dask"]
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "env": env}
+    procs = [subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                               "--no-dashboard"], **quiet)]
+    try:
+        for _ in range(2):
+            procs.append(subprocess.Popen([*dask, "worker", address, "--nthreads", "1",
+                                           "--nworkers", "1", "--no-dashboard"], **quiet))
+        from distributed import Client
+
+        with Client(address, timeout=60) as client:
+            client.wait_for_workers(2, timeout=60)
+            files = client.run(lambda: __import__("flexitube").__file__)
+            assert set(files.values()) == {str(ROOT / "src" / "flexitube" / "__init__.py")}
+        out = tmp_path / "remote"
+        assert _cli_sweep(base_file, out, "--scheduler", address) == 0
+        _same(sweepdata.load_sweep(out), sweepdata.load_sweep(local_sweep[0]))
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in reversed(procs):
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+def test_an_unreachable_scheduler_is_a_one_line_error(base_file, tmp_path, capsys):
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    assert run(["sweep", str(base_file), "--vary", "critical.high=[0.0]", "--what",
+                "critical", "--out", str(tmp_path / "s"), "--scheduler", address,
+                "-q"]) == 2
+    _one_line_error(capsys, "--scheduler: cannot connect to a Dask scheduler there")
