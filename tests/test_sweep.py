@@ -339,3 +339,67 @@ def test_an_unreachable_scheduler_is_a_one_line_error(base_file, tmp_path, capsy
                 "critical", "--out", str(tmp_path / "s"), "--scheduler", address,
                 "-q"]) == 2
     _one_line_error(capsys, "--scheduler: cannot connect to a Dask scheduler there")
+
+
+# ---------------------------------------------------------------------------------------------
+# the sweep plot
+
+
+def _synthetic(tmp_path, vary, what, samples=None):
+    """A sweep directory whose sweep.nc is filled with made-up summaries (no cluster)."""
+    from flexitube.sweep.execute import attributes
+
+    base = Case.from_string(BASE)
+    sweep = prepare(base, parse_varies(vary), what, samples=samples)
+    units = {v.key: sweepdata.key_unit(base, v.key) for v in sweep.varies}
+    ds = sweepdata.new_dataset(sweep.design, what, units=units, attrs=attributes(sweep))
+    rng = np.random.default_rng(1)
+    for i in range(sweep.size):
+        x = float(sum(float(v) for v in sweep.design.values(i).values() if not isinstance(v, str)))
+        kind = ("stable", "fluttering", "diverged")[i % 3]
+        s = {"status": "failed" if i == 1 else "completed", "kind": kind,
+             "amplitude": 1e-3 * x, "frequency": 2.0 + rng.random(), "growth_rate": x - 3,
+             "critical_value": x, "energy_budget_error": 1e-9, "wall_time": 1.0}
+        sweepdata.record(ds, i, s)
+    out = tmp_path / what
+    out.mkdir()
+    sweepdata.write(ds, out)
+    return out
+
+
+def test_sweep_plot_of_one_key_draws_each_quantity_against_it(tmp_path, capsys):
+    from flexitube.viz.sweep import sweep_figure
+
+    out = _synthetic(tmp_path, ["fluid.speed=1:3:7"], "run")
+    assert run(["plot", str(out)]) == 0
+    assert capsys.readouterr().out.strip() == f"wrote {out / 'sweep.png'}"
+    assert (out / "sweep.png").stat().st_size > 10_000
+    fig = sweep_figure(sweepdata.load_sweep(out))
+    assert [ax.get_ylabel() for ax in fig.axes] == ["amplitude (m)", "frequency (Hz)"]
+    assert fig.axes[-1].get_xlabel() == "fluid.speed (m/s)"
+    assert "sweep (run)" in fig._suptitle.get_text()
+    assert "1 failed" in fig._suptitle.get_text()
+    fig = sweep_figure(sweepdata.load_sweep(out), "growth_rate")
+    assert [ax.get_ylabel() for ax in fig.axes] == ["growth rate (1/s)"]
+    assert run(["plot", str(out), "--what", "nothing"]) == 2
+    _one_line_error(capsys, "--what: for a sweep: one of frequency, amplitude")
+    sampled = _synthetic(tmp_path, ["tube.youngs_modulus=normal(5e6, 2e5)"], "modes",
+                         samples=12)
+    assert run(["plot", str(sampled / "sweep.nc"), "--out", str(tmp_path / "mc.png")]) == 0
+    fig = sweep_figure(sweepdata.load_sweep(sampled))
+    assert [ax.get_ylabel() for ax in fig.axes] == ["growth rate (1/s)", "frequency (Hz)"]
+
+
+def test_sweep_plot_of_two_keys_draws_a_map_per_quantity(tmp_path):
+    from flexitube.viz.sweep import sweep_figure
+
+    out = _synthetic(tmp_path, ["tube.youngs_modulus=1e6:3e6:5", "fluid.density=[500, 1000]"],
+                     "critical")
+    assert run(["plot", str(out)]) == 0
+    fig = sweep_figure(sweepdata.load_sweep(out))
+    maps = [ax for ax in fig.axes if ax.get_xlabel() == "tube.youngs_modulus (Pa)"]
+    assert [ax.get_title() for ax in maps] == ["critical value", "frequency"]
+    assert all(ax.get_ylabel() == "fluid.density (kg/m^3)" for ax in maps)
+    assert len(fig.axes) == 4  # two maps and their colour bars
+    bars = [ax.get_ylabel() for ax in fig.axes if ax not in maps]
+    assert bars == ["critical value (m/s)", "frequency (Hz)"]

@@ -49,10 +49,25 @@ def plot(
     frame: Annotated[str, typer.Option("--frame", help=FRAME_HELP)] = "auto",
     exaggerate: Annotated[float, typer.Option("--exaggerate", help=EXAGGERATE_HELP)] = 1.0,
 ) -> None:
-    """Plot a run: tip motion, energy budget, space–time map or snapshots of the tube."""
+    """Plot a run: tip motion, energy budget, space–time map or snapshots of the tube.
+
+    On a sweep directory (flexitube sweep), the study: quantities against the swept key,
+    or maps over two keys (--what: one quantity of sweep.nc)."""
     from flexitube.io.netcdf import drawable, load
+    from flexitube.sweep.dataset import is_sweep
     from flexitube.viz.plots import KINDS, check_frame, save_figure
 
+    if is_sweep(results):
+        from flexitube.sweep.dataset import load_sweep
+        from flexitube.viz.sweep import quantities, save_sweep_figure
+
+        ds = load_sweep(results)
+        quantity = None if what == "tip" else what  # "tip", the default: the usual ones
+        quantities(ds, quantity)
+        target = writable_file(_out_path(results, out, "sweep.png"), "--out",
+                               (".png", ".pdf", ".svg"))
+        _echo_written(save_sweep_figure(ds, target, quantity, dpi=dpi))
+        return
     if what not in KINDS:
         raise ParameterError("--what", f"must be one of {', '.join(KINDS)}", what)
     check_frame(frame, exaggerate)
