@@ -120,9 +120,10 @@ def _two_keys(fig, ds, keys, names):
             if kinds.size <= 900:  # the kind of each case as a marker at its cell
                 for kind in dict.fromkeys(kinds.ravel()):
                     yy, xx = np.nonzero(kinds == kind)
-                    ax.scatter(x[xx], y[yy], s=14, marker="x" if kind == "failed" else "o",
-                               color=KIND_COLOURS.get(kind, "k"), edgecolors="white",
-                               linewidths=0.5, label=kind)
+                    look = ({"marker": "x"} if kind == "failed" else
+                            {"marker": "o", "edgecolors": "white", "linewidths": 0.5})
+                    ax.scatter(x[xx], y[yy], s=14, color=KIND_COLOURS.get(kind, "k"),
+                               label=kind, **look)
                 if ax is axes[0]:
                     ax.legend(fontsize="small", loc="upper left", bbox_to_anchor=(0, -0.14),
                               ncols=4, title="kind", title_fontsize="small", frameon=False)
