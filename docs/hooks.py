@@ -85,6 +85,7 @@ def navigation() -> list:
         {"Case files": "user/case-files.md"},
         {"Running and results": "user/results.md"},
         {"Plots, animations, viewer": "user/visualisation.md"},
+        {"Sweeps and Monte Carlo": "user/sweeps.md"},
         {"Tutorial": "user/tutorial.md"},
         {"Performance": "user/performance.md"},
     ]})

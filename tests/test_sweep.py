@@ -113,6 +113,14 @@ def test_latin_hypercube_has_one_sample_in_each_stratum():
     assert not np.allclose(design(varies, samples=n, seed=8).samples, d.samples)
 
 
+def test_units_are_written_as_in_the_results_files():
+    from flexitube.sweep.dataset import udunits
+
+    assert [udunits(u) for u in ("kg/m^3", "N s/m^2", "1/s", "m^2", "m/s^2", "N m^2", "Pa",
+                                 "1", "")] == ["kg m-3", "N s m-2", "s-1", "m2", "m s-2",
+                                               "N m2", "Pa", "1", ""]
+
+
 def test_grid_times_samples_in_c_order():
     varies = parse_varies(["fluid.speed=[1, 2, 3]", "tube.youngs_modulus=normal(5e6, 1e5)",
                            "loads.external_damping=[0.1, 0.2]"])
@@ -238,7 +246,7 @@ def test_sweep_on_a_local_cluster_equals_each_case_alone(local_sweep, base_file)
     out, _ = local_sweep
     ds = sweepdata.load_sweep(out)
     assert ds.attrs["sweep_what"] == "critical" and ds.attrs["critical_param"] == "fluid.speed"
-    assert ds["critical_value"].attrs["units"] == "m/s"
+    assert ds["critical_value"].attrs["units"] == "m s-1"
     assert ds["tube.youngs_modulus"].attrs["units"] == "Pa"
     assert list(ds.dims) == ["tube.youngs_modulus", "critical.high"]
     base = Case.from_toml(base_file)
@@ -399,7 +407,7 @@ def test_sweep_plot_of_two_keys_draws_a_map_per_quantity(tmp_path):
     fig = sweep_figure(sweepdata.load_sweep(out))
     maps = [ax for ax in fig.axes if ax.get_xlabel() == "tube.youngs_modulus (Pa)"]
     assert [ax.get_title() for ax in maps] == ["critical value", "frequency"]
-    assert all(ax.get_ylabel() == "fluid.density (kg/m^3)" for ax in maps)
+    assert all(ax.get_ylabel() == "fluid.density (kg/m³)" for ax in maps)
     assert len(fig.axes) == 4  # two maps and their colour bars
     bars = [ax.get_ylabel() for ax in fig.axes if ax not in maps]
     assert bars == ["critical value (m/s)", "frequency (Hz)"]

@@ -58,12 +58,30 @@ TEXTS = {
 ANALYSES = tuple(QUANTITIES)
 
 
+def udunits(unit: str) -> str:
+    """A case-schema unit in the UDUNITS form of the results files: "kg/m^3" → "kg m-3",
+    "N s/m^2" → "N s m-2", "1/s" → "s-1", "m^2" → "m2"."""
+    top, _, bottom = unit.partition("/")
+
+    def terms(text: str, sign: int) -> list[str]:
+        out = []
+        for t in text.split():
+            base, _, power = t.partition("^")
+            n = sign * int(power or 1)
+            if base != "1":
+                out.append(base if n == 1 else f"{base}{n}")
+        return out
+
+    parts = terms(top, 1) + terms(bottom, -1)
+    return " ".join(parts) if parts else ("1" if unit.strip() == "1" else "")
+
+
 def key_unit(case, key: str) -> str:
-    """The unit of the dotted case ``key`` (UDUNITS-like, "" when dimensionless or not a
-    number), read from the case schema."""
+    """The unit of the dotted case ``key`` in UDUNITS form (:func:`udunits`; "" when
+    dimensionless or not a number), read from the case schema."""
     from flexitube.case.case import _unit
 
-    return _unit(tuple(part.split("[")[0] for part in key.split(".")))
+    return udunits(_unit(tuple(part.split("[")[0] for part in key.split("."))))
 
 
 def new_dataset(design, what: str, *, units: dict[str, str], attrs: dict):

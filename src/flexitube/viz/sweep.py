@@ -40,10 +40,11 @@ def quantities(ds, what: str | None = None) -> tuple[str, ...]:
 
 def _label(ds, name: str) -> str:
     var = ds[name]
-    unit = {"s-1": "1/s", "m s-1": "m/s"}.get(var.attrs.get("units", ""),
-                                              var.attrs.get("units", ""))
+    from flexitube.io.schema import pretty_unit
+
+    unit = pretty_unit(var.attrs.get("units", ""))
     text = name if name in _keys(ds) else name.replace("_", " ")
-    return f"{text} ({unit})" if unit and unit != "1" else text
+    return f"{text} ({unit})" if unit and unit not in ("1", "–") else text
 
 
 def _keys(ds) -> list[str]:
