@@ -367,7 +367,8 @@ def _synthetic(tmp_path, vary, what, samples=None):
         kind = ("stable", "fluttering", "diverged")[i % 3]
         s = {"status": "failed" if i == 1 else "completed", "kind": kind,
              "amplitude": 1e-3 * x, "frequency": 2.0 + rng.random(), "growth_rate": x - 3,
-             "critical_value": x, "energy_budget_error": 1e-9, "wall_time": 1.0}
+             "critical_value": x, "energy_budget_error": 1e-9, "wall_time": 1.0,
+             "bending_frequency": 1.0 / x}
         sweepdata.record(ds, i, s)
     out = tmp_path / what
     out.mkdir()
@@ -395,7 +396,8 @@ def test_sweep_plot_of_one_key_draws_each_quantity_against_it(tmp_path, capsys):
                          samples=12)
     assert run(["plot", str(sampled / "sweep.nc"), "--out", str(tmp_path / "mc.png")]) == 0
     fig = sweep_figure(sweepdata.load_sweep(sampled))
-    assert [ax.get_ylabel() for ax in fig.axes] == ["growth rate (1/s)", "frequency (Hz)"]
+    assert [ax.get_ylabel() for ax in fig.axes] == ["growth rate (1/s)",
+                                                    "bending frequency (Hz)"]
 
 
 def test_sweep_plot_of_two_keys_draws_a_map_per_quantity(tmp_path):

@@ -37,6 +37,8 @@ QUANTITIES = {
         "frequency": ("Hz", "frequency of the least stable mode"),
         "growth_rate": ("s-1", "growth rate Re(lambda) of the least stable mode (> 0 grows)"),
         "damping_ratio": ("1", "damping ratio of the least stable mode"),
+        "bending_frequency": ("Hz", "frequency of the least stable bending mode"),
+        "bending_growth_rate": ("s-1", "growth rate of the least stable bending mode"),
     },
     "critical": {
         "critical_value": (None, "critical value of the searched parameter (NaN: stable "

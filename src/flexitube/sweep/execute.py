@@ -181,9 +181,14 @@ def _modes(case, directory: Path) -> dict:
         kind = "stable"
     else:
         kind = "divergence" if result.verdict.startswith("unstable by divergence") else "flutter"
+    bending = [m for m in result.modes if m["kind"] == "bending"]
+    lateral = max(bending, key=lambda m: (m["growth_rate"], -m["frequency_hz"]), default=None)
     return {"status": "completed", "reason": "", "kind": kind, "mode_kind": least["kind"],
             "frequency": least["frequency_hz"], "growth_rate": least["growth_rate"],
-            "damping_ratio": least["damping_ratio"], "message": result.verdict}
+            "damping_ratio": least["damping_ratio"],
+            "bending_frequency": None if lateral is None else lateral["frequency_hz"],
+            "bending_growth_rate": None if lateral is None else lateral["growth_rate"],
+            "message": result.verdict}
 
 
 def _critical(case, directory: Path, param: str) -> dict:

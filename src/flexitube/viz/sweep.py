@@ -18,7 +18,7 @@ import numpy as np
 from flexitube.errors import ParameterError
 
 #: the quantities drawn by default, per analysis
-DEFAULT = {"run": ("amplitude", "frequency"), "modes": ("growth_rate", "frequency"),
+DEFAULT = {"run": ("amplitude", "frequency"), "modes": ("growth_rate", "bending_frequency"),
            "critical": ("critical_value", "frequency")}
 
 KIND_COLOURS = {"stable": "#2b8a3e", "oscillating": "#1971c2", "fluttering": "#e8590c",
