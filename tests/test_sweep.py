@@ -119,6 +119,10 @@ def test_units_are_written_as_in_the_results_files():
     assert [udunits(u) for u in ("kg/m^3", "N s/m^2", "1/s", "m^2", "m/s^2", "N m^2", "Pa",
                                  "1", "")] == ["kg m-3", "N s m-2", "s-1", "m2", "m s-2",
                                                "N m2", "Pa", "1", ""]
+    from flexitube.viz.sweep import pretty
+
+    assert [pretty(u) for u in ("m s-2", "kg m-3", "N s m-2", "s-1", "Pa", "N m2")] == [
+        "m/s²", "kg/m³", "N s/m²", "1/s", "Pa", "N m²"]
 
 
 def test_grid_times_samples_in_c_order():
@@ -368,7 +372,7 @@ def _synthetic(tmp_path, vary, what, samples=None):
         s = {"status": "failed" if i == 1 else "completed", "kind": kind,
              "amplitude": 1e-3 * x, "frequency": 2.0 + rng.random(), "growth_rate": x - 3,
              "critical_value": x, "energy_budget_error": 1e-9, "wall_time": 1.0,
-             "bending_frequency": 1.0 / x}
+             "bending_frequency": 1.0 / (1.0 + abs(x))}
         sweepdata.record(ds, i, s)
     out = tmp_path / what
     out.mkdir()

@@ -70,12 +70,17 @@ def sweep(
               f"{escape(where)}")
     reporter = None if quiet else SweepProgress(f"sweep {base.name}", console=console,
                                                 header=header)
+    from flexitube.cli.simulation import _sigterm_interrupts
+    from flexitube.errors import Terminated
+
     try:
-        result = run_sweep(s, Path(out), scheduler=scheduler, workers=workers,
-                           restart=restart, progress=reporter)
-    except KeyboardInterrupt:
-        console.print(f"interrupted: the finished cases are recorded in {out}; run the same "
+        with _sigterm_interrupts():
+            result = run_sweep(s, Path(out), scheduler=scheduler, workers=workers,
+                               restart=restart, progress=reporter)
+    except KeyboardInterrupt as exc:
+        how = "terminated" if isinstance(exc, Terminated) else "interrupted"
+        console.print(f"{how}: the finished cases are recorded in {escape(out)}; run the same "
                       "command again to resume")
-        raise typer.Exit(130) from None
+        raise typer.Exit(143 if isinstance(exc, Terminated) else 130) from None
     typer.echo(f"{result.ran} cases run, {result.skipped} kept from before, {result.failed} "
                f"failed; wrote {result.dataset} ({result.wall_time:.1f} s)")

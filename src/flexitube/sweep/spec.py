@@ -44,7 +44,7 @@ _RANGE = re.compile(rf"^{_NUMBER}:{_NUMBER}:\s*(\d+)\s*$")
 _DIST = re.compile(rf"^\s*([a-z]+)\s*\({_NUMBER},{_NUMBER}\)\s*$")
 
 #: most cases a grid may have (a typo like 2:8:25000 is refused, not run)
-MAX_CASES = 1_000_000
+MAX_CASES = 100_000
 
 
 @dataclasses.dataclass(frozen=True)

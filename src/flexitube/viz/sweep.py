@@ -38,11 +38,31 @@ def quantities(ds, what: str | None = None) -> tuple[str, ...]:
     return (what,)
 
 
-def _label(ds, name: str) -> str:
-    var = ds[name]
+def pretty(unit: str) -> str:
+    """A UDUNITS unit for an axis label: "m s-2" → "m/s²", "kg m-3" → "kg/m³"."""
+    import re
+
     from flexitube.io.schema import pretty_unit
 
-    unit = pretty_unit(var.attrs.get("units", ""))
+    if pretty_unit(unit) != unit:
+        return pretty_unit(unit)
+    sup = str.maketrans("0123456789", "⁰¹²³⁴⁵⁶⁷⁸⁹")
+    top, bottom = [], []
+    for term in unit.split():
+        m = re.fullmatch(r"([A-Za-z]+)(-?\d+)?", term)
+        if m is None:
+            return unit
+        base, n = m.group(1), int(m.group(2) or 1)
+        power = "" if abs(n) == 1 else str(abs(n)).translate(sup)
+        (top if n > 0 else bottom).append(base + power)
+    if not bottom:
+        return " ".join(top)
+    return f"{' '.join(top) or '1'}/{' '.join(bottom)}"
+
+
+def _label(ds, name: str) -> str:
+    var = ds[name]
+    unit = pretty(var.attrs.get("units", ""))
     text = name if name in _keys(ds) else name.replace("_", " ")
     return f"{text} ({unit})" if unit and unit not in ("1", "–") else text
 
