@@ -289,8 +289,16 @@ def test_resume_skips_finished_cases_and_refuses_another_definition(local_sweep,
     before = sweepdata.load_sweep(out)
     base = Case.from_toml(base_file)
     sweep = prepare(base, parse_varies(VARY), "critical")
-    result = run_sweep(sweep, out)
-    assert (result.ran, result.skipped) == (0, 4)
+    lock = out / "sweep.lock"
+    lock.write_text(json.dumps({"pid": os.getppid(), "host": socket.gethostname()}))
+    with pytest.raises(ParameterError, match="^--out: another sweep is running in this "
+                       f"directory \\(process {os.getppid()} "):
+        run_sweep(sweep, out)
+    gone = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True)
+    lock.write_text(json.dumps({"pid": int(gone.stdout), "host": socket.gethostname()}))
+    result = run_sweep(sweep, out)  # a lock left by a process that ended is taken over
+    assert (result.ran, result.skipped) == (0, 4) and not lock.exists()
     (out / "cases" / "3" / "summary.json").unlink()  # a case that had not finished
     result = run_sweep(sweep, out, workers=1)
     assert (result.ran, result.skipped, result.failed) == (1, 3, 2)
@@ -416,4 +424,4 @@ def test_sweep_plot_of_two_keys_draws_a_map_per_quantity(tmp_path):
     assert all(ax.get_ylabel() == "fluid.density (kg/m³)" for ax in maps)
     assert len(fig.axes) == 4  # two maps and their colour bars
     bars = [ax.get_ylabel() for ax in fig.axes if ax not in maps]
-    assert bars == ["critical value (m/s)", "frequency (Hz)"]
+    assert bars == ["critical fluid.speed (m/s)", "frequency (Hz)"]

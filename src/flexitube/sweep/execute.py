@@ -253,6 +253,52 @@ def _read_json(path: Path) -> dict | None:
         return None
 
 
+LOCK_FILE = "sweep.lock"
+
+
+class _Lock:
+    """``DIR/sweep.lock`` held while a sweep runs in ``DIR``: a second sweep there is refused
+    (one line, ``--out``) while the process that holds it is alive on this host; a lock left
+    by a process that ended (killed) is taken over."""
+
+    def __init__(self, directory: Path, out):
+        self.path, self.out = directory / LOCK_FILE, out
+
+    def _holder_alive(self) -> bool:
+        import socket
+
+        held = _read_json(self.path)
+        if held is None:
+            return False
+        if held.get("host") != socket.gethostname():
+            return True  # another machine's process: it cannot be checked, assume alive
+        try:
+            os.kill(int(held["pid"]), 0)
+        except ProcessLookupError:
+            return False
+        except (PermissionError, OverflowError, ValueError, KeyError, TypeError):
+            return True
+        return int(held["pid"]) != os.getpid()
+
+    def __enter__(self):
+        import socket
+
+        if self.path.exists() and self._holder_alive():
+            held = _read_json(self.path) or {}
+            raise ParameterError("--out", "another sweep is running in this directory "
+                                 f"(process {held.get('pid')} on {held.get('host')}); wait for "
+                                 f"it, or remove {LOCK_FILE} if it is gone", str(self.out))
+        _atomic_json(self.path, {"pid": os.getpid(), "host": socket.gethostname()})
+        return self
+
+    def __exit__(self, *exc):
+        try:
+            self.path.unlink()
+        except OSError:
+            pass
+        return False
+
+
 def open_directory(sweep: Sweep, out, *, restart: bool = False) -> tuple[Path, dict]:
     """The sweep directory ``out`` made ready: created if needed; its definition written;
     with ``restart`` an earlier sweep's files (sweep.json, sweep.nc, cases/) removed; a
@@ -387,7 +433,15 @@ def run_sweep(sweep: Sweep, out, *, scheduler: str | None = None, workers: int |
                              "--scheduler)", workers)
     if workers is not None and workers < 1:
         raise ParameterError("--workers", "must be >= 1", workers)
+    from flexitube.io.paths import writable_directory
+
     start = time.perf_counter()
+    with _Lock(writable_directory(out, "--out").resolve(), out):
+        return _run_sweep(sweep, out, start, scheduler=scheduler, workers=workers,
+                          restart=restart, progress=progress)
+
+
+def _run_sweep(sweep, out, start, *, scheduler, workers, restart, progress) -> SweepResult:
     directory, finished = open_directory(sweep, out, restart=restart)
     base = sweep.base
     units = {v.key: sweepdata.key_unit(base, v.key) for v in sweep.varies}

@@ -64,6 +64,8 @@ def _label(ds, name: str) -> str:
     var = ds[name]
     unit = pretty(var.attrs.get("units", ""))
     text = name if name in _keys(ds) else name.replace("_", " ")
+    if name == "critical_value" and ds.attrs.get("critical_param"):
+        text = f"critical {ds.attrs['critical_param']}"
     return f"{text} ({unit})" if unit and unit not in ("1", "–") else text
 
 
