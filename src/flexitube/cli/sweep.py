@@ -22,7 +22,7 @@ VARY_HELP = ("KEY=SPEC, repeatable: a range LOW:HIGH:N (N points, ends included)
 
 def sweep(
     case: Annotated[Path, typer.Argument(help=CASE_HELP)],
-    vary: Annotated[list[str], typer.Option("--vary", help=VARY_HELP)],
+    vary: Annotated[list[str], typer.Option("--vary", metavar="<KEY=SPEC>", help=VARY_HELP)],
     out: Annotated[str, typer.Option("--out", "-o", metavar="<path>",
                                      help="Sweep directory (sweep.nc, cases/<index>/).")],
     what: Annotated[str, typer.Option("--what", "-w",

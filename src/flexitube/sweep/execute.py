@@ -13,6 +13,7 @@ finish.
 A sweep directory holds::
 
     sweep.json       the definition (base case text, --vary, --what, samples, seed) and its hash
+    sweep.lock       while a sweep runs: its process id and host
     sweep.nc         the Dataset of every case's summary (flexitube.sweep.dataset)
     cases/<index>/   one directory per case: summary.json, and the run's results directory
                      (--what run), modes.json or critical.json
