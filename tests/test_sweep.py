@@ -267,6 +267,50 @@ def test_sweep_on_a_local_cluster_equals_each_case_alone(local_sweep, base_file)
             alone.value, rel=1e-9)
 
 
+TINY = """\
+title = "tiny hose"
+[fluid]
+speed = 2.0
+[initial]
+perturbation = 0.001
+[discretisation]
+elements = 4
+[run]
+duration = 0.02
+[output]
+every = 0.002
+"""
+
+
+@pytest.mark.slow
+def test_a_run_sweep_equals_each_run_alone(tmp_path):
+    from flexitube.case.runner import run_case
+    from flexitube.viz.plots import energy_balance, energy_scale
+
+    case_file = tmp_path / "tiny.toml"
+    case_file.write_text(TINY)
+    out = tmp_path / "runs"
+    assert run(["sweep", str(case_file), "--vary", "fluid.speed=[1.0, 3.0]", "--out",
+                str(out), "--workers", "1", "-q"]) == 0
+    ds = sweepdata.load_sweep(out)
+    assert list(ds["status"].values) == ["completed", "completed"]
+    assert (out / "cases" / "1" / "results.nc").is_file()
+    for i, speed in enumerate((1.0, 3.0)):
+        alone = run_case(Case.from_string(TINY).with_overrides([f"fluid.speed={speed}"]),
+                         tmp_path / f"alone{i}")
+        row = ds.sel({"fluid.speed": speed})
+        assert str(row["kind"].values) == alone.summary.kind
+        np.testing.assert_allclose(float(row["amplitude"]), alone.summary.amplitude,
+                                   rtol=1e-9)
+        np.testing.assert_allclose(float(row["deflection"]), alone.summary.deflection,
+                                   rtol=1e-9)
+        results = __import__("flexitube").load(alone.results)
+        b = energy_balance(results)
+        expected = float(np.max(np.abs(b - b[0]))) / energy_scale(results)
+        np.testing.assert_allclose(float(row["energy_budget_error"]), expected, rtol=1e-6)
+    assert ds["amplitude"].attrs["units"] == "m" and ds["wall_time"].attrs["units"] == "s"
+
+
 def test_a_failing_case_is_recorded_and_does_not_stop_the_sweep(local_sweep):
     out, _ = local_sweep
     ds = sweepdata.load_sweep(out)
