@@ -170,6 +170,7 @@ def test_run_one_summarises_a_run_and_records_failures(base_file, tmp_path, monk
     import _fake_results as fake
     from flexitube.case import runner
 
+    monkeypatch.setenv("FLEXITUBE_CACHE_DIR", "")  # in this process: JAX's config untouched
     monkeypatch.setattr(runner, "default_engine",
                         lambda case: fake.FakeEngine(t_end=case.run.duration))
     task = {"index": 0, "text": BASE, "path": str(base_file), "allow_code_outside": False,
@@ -212,6 +213,14 @@ def test_plain_progress_lines_with_eta():
     assert lines[2] == "  1 / 10 cases (10 %), 1 failed, 2.0 s elapsed, about 18.0 s left"
     assert lines[-1] == "  10 / 10 cases (100 %), 1 failed, 20.0 s elapsed"
     assert len(lines) == 12
+    live = Console(file=__import__("io").StringIO(), width=200, force_terminal=True)
+    p = SweepProgress("sweep x", console=live)
+    assert p.live
+    p.start(3, 0)
+    for _ in range(3):
+        p.advance({"status": "completed"})
+    p.close()
+    assert "3/3" in live.file.getvalue() and "ETA" in live.file.getvalue()
 
 
 # ---------------------------------------------------------------------------------------------

@@ -467,10 +467,14 @@ def _run_sweep(sweep, out, start, *, scheduler, workers, restart, progress) -> S
         dirty = False
         try:
             with _Cluster(scheduler, workers) as client:
+                import secrets
+
                 from distributed import as_completed
 
-                futures = [client.submit(run_one, t, key=f"flexitube-case-{sweep.digest[:12]}-"
-                                         f"{t['index']}", pure=False, retries=0) for t in tasks]
+                run_id = secrets.token_hex(4)  # two sweeps on one scheduler never share keys
+                futures = [client.submit(run_one, t, key=f"flexitube-case-{sweep.digest[:8]}-"
+                                         f"{run_id}-{t['index']}", pure=False, retries=0)
+                           for t in tasks]
                 index_of = {f.key: t["index"] for f, t in zip(futures, tasks, strict=True)}
                 for future in as_completed(futures):
                     i = index_of[future.key]
