@@ -166,6 +166,17 @@ def test_every_case_is_validated_before_work(base_file, tmp_path, capsys):
     assert not out.exists()
 
 
+def test_set_changes_every_case_and_the_definition(base_file):
+    base = Case.from_toml(base_file)
+    varies = parse_varies(["fluid.speed=[1, 2]"])
+    plain = prepare(base, varies, "modes")
+    finer = prepare(base.with_overrides(["discretisation.elements=6"]), varies, "modes")
+    assert finer.definition["set"] == ["discretisation.elements=6"]
+    assert finer.digest != plain.digest
+    with pytest.raises(ParameterError, match="^discretisation.elements: must be"):
+        prepare(base.with_overrides(["discretisation.elements=0"]), varies, "modes")
+
+
 def test_run_one_summarises_a_run_and_records_failures(base_file, tmp_path, monkeypatch):
     import _fake_results as fake
     from flexitube.case import runner
@@ -178,6 +189,8 @@ def test_run_one_summarises_a_run_and_records_failures(base_file, tmp_path, monk
             "param": None, "directory": str(tmp_path / "cases" / "0"), "digest": "d"}
     s = run_one(task)
     assert s["status"] == "completed" and s["kind"] == "fluttering"
+    assert Case.from_toml(base_file).with_overrides(["fluid.speed=5.0"]).to_toml() in (
+        tmp_path / "cases" / "0" / "resolved.toml").read_text()
     assert s["frequency"] == pytest.approx(2.5, rel=0.02) and s["amplitude"] > 0
     assert json.loads((tmp_path / "cases" / "0" / "summary.json").read_text()) == s
     assert (tmp_path / "cases" / "0" / "results.nc").is_file()

@@ -25,6 +25,9 @@ def sweep(
     vary: Annotated[list[str], typer.Option("--vary", metavar="<KEY=SPEC>", help=VARY_HELP)],
     out: Annotated[str, typer.Option("--out", "-o", metavar="<path>",
                                      help="Sweep directory (sweep.nc, cases/<index>/).")],
+    set_: Annotated[list[str] | None, typer.Option(
+        "--set", metavar="<KEY=VALUE>", help="Change a key of the case file for every case, "
+        "repeatable (e.g. --set discretisation.elements=16).")] = None,
     what: Annotated[str, typer.Option("--what", "-w",
                                       help="Analysis of each case: run, modes or critical.")
                     ] = "run",
@@ -62,7 +65,7 @@ def sweep(
         raise ParameterError("--scheduler", "must be an address such as tcp://HOST:PORT",
                              scheduler)
     varies = parse_varies(vary)
-    base = Case.from_toml(case, allow_code_outside=allow_code_outside)
+    base = Case.from_toml(case, allow_code_outside=allow_code_outside).with_overrides(set_ or [])
     s = prepare(base, varies, what, samples=samples, seed=seed, param=param)
     console = Console(stderr=True, highlight=False)
     where = scheduler or "a local cluster"
@@ -82,5 +85,6 @@ def sweep(
         console.print(f"{how}: the finished cases are recorded in {escape(out)}; run the same "
                       "command again to resume")
         raise typer.Exit(143 if isinstance(exc, Terminated) else 130) from None
-    typer.echo(f"{result.ran} cases run, {result.skipped} kept from before, {result.failed} "
-               f"failed; wrote {result.dataset} ({result.wall_time:.1f} s)")
+    ran = f"{result.ran} case{'' if result.ran == 1 else 's'}"
+    typer.echo(f"{ran} run, {result.skipped} kept from before, {result.failed} failed; wrote "
+               f"{result.dataset} ({result.wall_time:.1f} s)")

@@ -72,10 +72,11 @@ class Sweep:
 def prepare(base, varies: list[Vary], what: str = "run", *, samples: int | None = None,
             seed: int = 0, param: str | None = None) -> Sweep:
     """Validate a sweep before any work: the keys exist in ``base`` (a
-    :class:`flexitube.case.Case`), every case (``base.with_overrides``) is a valid case,
-    ``what`` is one of :data:`flexitube.sweep.dataset.ANALYSES`, ``param`` (``critical``:
-    default ``critical.param``) is a numeric key that is not swept. One-line
-    ParameterError otherwise."""
+    :class:`flexitube.case.Case`, perhaps with overrides of its own, ``--set``), every
+    case (``base.with_overrides``) is a valid case, ``what`` is one of
+    :data:`flexitube.sweep.dataset.ANALYSES`, ``param`` (``critical``: default
+    ``critical.param``) is a numeric key that is not swept. One-line ParameterError
+    otherwise."""
     if what not in sweepdata.ANALYSES:
         raise ParameterError("--what", "must be one of " + ", ".join(sweepdata.ANALYSES), what)
     if seed < 0:
@@ -112,6 +113,7 @@ def prepare(base, varies: list[Vary], what: str = "run", *, samples: int | None 
         "format": FORMAT,
         "case": base.text,
         "case_file": str(base.path) if base.path is not None else "",
+        "set": list(base.overrides),
         "vary": [f"{v.key}={v.spec}" for v in varies],
         "what": what,
         "param": param,
@@ -314,8 +316,8 @@ def open_directory(sweep: Sweep, out, *, restart: bool = False) -> tuple[Path, d
     if definition_file.exists() and not restart and (old is None
                                                      or old.get("digest") != sweep.digest):
         raise ParameterError(
-            "--out", "holds a sweep of another definition (base case, --vary, --what, --param, "
-            "--samples or --seed differ): pass --restart to delete it and start over, or "
+            "--out", "holds a sweep of another definition (base case, --set, --vary, --what, "
+            "--param, --samples or --seed differ): pass --restart to delete it and start over, or "
             "choose another --out", str(out))
     if restart:
         for path in (definition_file, directory / sweepdata.SWEEP_FILE):
@@ -459,7 +461,8 @@ def _run_sweep(sweep, out, start, *, scheduler, workers, restart, progress) -> S
         tasks = [{"index": i, "text": base.text,
                   "path": None if base.path is None else str(Path(base.path).resolve()),
                   "allow_code_outside": base._allow_code_outside,
-                  "overrides": list(sweep.overrides[i]), "values": sweep.design.values(i),
+                  "overrides": [*base.overrides, *sweep.overrides[i]],
+                  "values": sweep.design.values(i),
                   "what": sweep.what, "param": sweep.param,
                   "directory": str(directory / sweepdata.CASES_DIR / str(i)),
                   "digest": sweep.digest} for i in todo]
