@@ -25,6 +25,26 @@ def _duration(seconds: float) -> str:
     return f"{h} h {m:02d} min"
 
 
+class LineSchedule:
+    """When a plain progress line is due: each time the finished fraction passes another
+    ``fraction``, at the end, and at least ``interval`` s of wall time after the last line
+    (``now``: the wall time, s, from which the interval counts)."""
+
+    def __init__(self, fraction: float, interval: float, now: float):
+        self.fraction, self.interval = fraction, interval
+        self._next, self._last = fraction, now
+
+    def due(self, done: float, now: float) -> bool:
+        """Whether a line is due at finished fraction ``done`` and wall time ``now`` (s);
+        if so, the next one is scheduled."""
+        if not (done >= self._next - 1e-12 or done >= 1.0 or now - self._last >= self.interval):
+            return False
+        while self._next <= done + 1e-12:
+            self._next += self.fraction
+        self._last = now
+        return True
+
+
 class RunProgress:
     """Progress of one run (simulated time ``t`` out of ``t_end``, both in s).
 
@@ -50,8 +70,7 @@ class RunProgress:
         self._bar = None
         self._task = None
         self._start = None  # (wall time, simulated time) of the first update
-        self._last_line = None  # wall time of the last plain line
-        self._next_fraction = fraction
+        self._lines = None  # LineSchedule, from the first update
 
     def message(self, text: str) -> None:
         """One line of text (set-up phases)."""
@@ -73,7 +92,7 @@ class RunProgress:
         now = self._clock()
         if self._start is None:
             self._start = (now, t)
-            self._last_line = now  # the interval counts from the first report
+            self._lines = LineSchedule(self.fraction, self.interval, now)
         if self.live:
             if self._bar is None:
                 self._bar, self._task = self._live_bar(t_end)
@@ -81,14 +100,8 @@ class RunProgress:
             self._bar.update(self._task, completed=t)
             return
         done = t / t_end if t_end > 0 else 1.0
-        due = done >= self._next_fraction - 1e-12 or done >= 1.0
-        if now - self._last_line >= self.interval:
-            due = True
-        if not due:
+        if not self._lines.due(done, now):
             return
-        while self._next_fraction <= done + 1e-12:
-            self._next_fraction += self.fraction
-        self._last_line = now
         elapsed = now - self._start[0]
         line = (f"  t = {t:.4g} / {t_end:.4g} s ({100.0 * done:.0f} %), "
                 f"{_duration(elapsed)} elapsed")

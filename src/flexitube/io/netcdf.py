@@ -330,6 +330,22 @@ def drawable(ds):
     return ds
 
 
+def read_netcdf(path):
+    """The netCDF file at ``path`` read into memory (``xarray.Dataset``); ParameterError
+    (RESULTS) with the reader's reason, on one line, when it is not a readable netCDF file."""
+    import xarray as xr
+
+    from flexitube.errors import ParameterError
+
+    _netcdf4()  # sets the locking policy before the first open
+    try:
+        return xr.load_dataset(path)
+    except (OSError, ValueError) as exc:
+        reason = " ".join(str(exc).split())[:200]
+        raise ParameterError("RESULTS", f"not a readable netCDF file ({reason})",
+                             str(path)) from None
+
+
 def load(path, *, require_frames: bool = True):
     """Read a results file (or a results directory) into memory as an ``xarray.Dataset``.
 
@@ -340,20 +356,13 @@ def load(path, *, require_frames: bool = True):
     A missing or unreadable file, a netCDF file that is not flexitube results, and (with
     ``require_frames``) one with no saved state yet raise :class:`ParameterError` (RESULTS).
     """
-    import xarray as xr
 
     from flexitube.errors import ParameterError
 
     p = results_path(path)
     if not p.exists():
         raise ParameterError("RESULTS", "no such results file or directory", str(path))
-    _netcdf4()  # sets the locking policy before the first open
-    try:
-        ds = xr.load_dataset(p)
-    except (OSError, ValueError) as exc:
-        reason = " ".join(str(exc).split())[:200]
-        raise ParameterError("RESULTS", f"not a readable netCDF file ({reason})",
-                             str(p)) from None
+    ds = read_netcdf(p)
     if ds.attrs.get("status") == "running" and _writer_gone(ds.attrs):
         ds.attrs["status"] = "interrupted"
         ds.attrs["error"] = (f"the run's process (pid {ds.attrs['writer_pid']}) ended without "

@@ -168,22 +168,14 @@ def is_sweep(path) -> bool:
 def load_sweep(path):
     """Read a sweep's ``sweep.nc`` (or a sweep directory) into memory as an
     ``xarray.Dataset``; ParameterError (RESULTS) when it is missing or unreadable."""
-    import xarray as xr
-
-    from flexitube.io.netcdf import _netcdf4
+    from flexitube.io.netcdf import read_netcdf
 
     p = Path(path)
     if p.is_dir():
         p = p / SWEEP_FILE
     if not p.is_file():
         raise ParameterError("RESULTS", "no sweep.nc here", str(path))
-    _netcdf4()
-    try:
-        ds = xr.load_dataset(p)
-    except (OSError, ValueError) as exc:
-        reason = " ".join(str(exc).split())[:200]
-        raise ParameterError("RESULTS", f"not a readable netCDF file ({reason})",
-                             str(p)) from None
+    ds = read_netcdf(p)
     if "status" not in ds or ds.attrs.get("sweep_what") not in ANALYSES:
         raise ParameterError("RESULTS", "is a netCDF file but not a flexitube sweep", str(p))
     return ds

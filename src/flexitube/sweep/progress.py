@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import time
 
-from flexitube.progress import _duration
+from flexitube.progress import LineSchedule, _duration
 
 
 class SweepProgress:
@@ -33,8 +33,8 @@ class SweepProgress:
         self.fraction, self.interval, self._clock = fraction, interval, clock
         self.total = self.done = self.failed = 0
         self._bar = self._task = None
-        self._start = self._last = None
-        self._next = fraction
+        self._start = None
+        self._lines = None
 
     def message(self, text: str) -> None:
         """One line of text."""
@@ -43,7 +43,8 @@ class SweepProgress:
     def start(self, total: int, skipped: int) -> None:
         """``total`` cases to run now; ``skipped`` finished in an earlier run."""
         self.total = total
-        self._start = self._last = self._clock()
+        self._start = self._clock()
+        self._lines = LineSchedule(self.fraction, self.interval, self._start)
         if self.header:
             self.message(self.header)
         if skipped:
@@ -78,14 +79,8 @@ class SweepProgress:
         if self.live:
             return
         done = self.done / self.total if self.total else 1.0
-        due = done >= self._next - 1e-12 or self.done == self.total
-        if now - self._last >= self.interval:
-            due = True
-        if not due:
+        if not self._lines.due(done, now):
             return
-        while self._next <= done + 1e-12:
-            self._next += self.fraction
-        self._last = now
         elapsed = now - self._start
         line = (f"  {self.done} / {self.total} cases ({100.0 * done:.0f} %), "
                 f"{self.failed} failed, {_duration(elapsed)} elapsed")
