@@ -491,3 +491,22 @@ def test_sweep_plot_of_two_keys_draws_a_map_per_quantity(tmp_path):
     assert len(fig.axes) == 4  # two maps and their colour bars
     bars = [ax.get_ylabel() for ax in fig.axes if ax not in maps]
     assert bars == ["critical fluid.speed (m/s)", "frequency (Hz)"]
+
+
+def test_a_zarr_store_holds_the_same_dataset(local_sweep, base_file, tmp_path, capsys):
+    import shutil
+
+    src, _ = local_sweep
+    out = tmp_path / "zarr"
+    shutil.copytree(src, out)
+    # the store is not part of the definition: every case is kept, the dataset rewritten
+    assert _cli_sweep(base_file, out, "--store", "zarr", "--workers", "1") == 0
+    assert (out / "sweep.zarr").is_dir()
+    zarr_ds = sweepdata.load_sweep(out / "sweep.zarr")
+    assert zarr_ds.attrs["sweep_store"] == "zarr"
+    _same(zarr_ds, sweepdata.load_sweep(src / "sweep.nc"))
+    assert run(["plot", str(out / "sweep.zarr"), "--out", str(tmp_path / "z.png")]) == 0
+    assert (tmp_path / "z.png").stat().st_size > 0
+    capsys.readouterr()
+    assert _cli_sweep(base_file, tmp_path / "bad", "--store", "hdf") == 2
+    _one_line_error(capsys, "--store: must be one of netcdf, zarr", "'hdf'")

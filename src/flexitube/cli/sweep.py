@@ -7,6 +7,7 @@ the summaries as cases finish. Re-running the same command resumes. See docs/use
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Annotated
 
@@ -47,6 +48,9 @@ def sweep(
         "core).")] = None,
     restart: Annotated[bool, typer.Option(
         "--restart", help="Delete the sweep in --out and start over.")] = False,
+    store: Annotated[str, typer.Option(
+        "--store", help="Format of the sweep's dataset: netcdf (sweep.nc) or zarr "
+        "(sweep.zarr, chunked, for large sweeps read lazily).")] = "netcdf",
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
     allow_code_outside: Annotated[
         bool, typer.Option("--allow-code-outside", help=ALLOW_CODE_HELP)] = False,
@@ -67,6 +71,11 @@ def sweep(
     varies = parse_varies(vary)
     base = Case.from_toml(case, allow_code_outside=allow_code_outside).with_overrides(set_ or [])
     s = prepare(base, varies, what, samples=samples, seed=seed, param=param)
+    from flexitube.sweep.dataset import STORES
+
+    if store not in STORES:
+        raise ParameterError("--store", "must be one of " + ", ".join(STORES), store)
+    s = dataclasses.replace(s, store=store)
     console = Console(stderr=True, highlight=False)
     where = scheduler or "a local cluster"
     header = (f"[bold]flexitube sweep[/bold] {escape(base.name)}: {s.size} cases ({what}) on "

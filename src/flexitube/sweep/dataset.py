@@ -19,6 +19,10 @@ import numpy as np
 from flexitube.errors import ParameterError
 
 SWEEP_FILE = "sweep.nc"
+#: the same dataset as a zarr store (``--store zarr``): chunked, read lazily
+#: (``xarray.open_zarr``) by whoever studies a large sweep without loading all of it
+SWEEP_ZARR = "sweep.zarr"
+STORES = ("netcdf", "zarr")
 DEFINITION_FILE = "sweep.json"
 CASES_DIR = "cases"
 SUMMARY_FILE = "summary.json"
@@ -138,17 +142,20 @@ def record(ds, index: int, summary: dict) -> None:
 
 
 def write(ds, directory) -> Path:
-    """Write ``ds`` to ``directory/sweep.nc`` atomically (a temporary file renamed over it);
-    returns the path."""
+    """Write ``ds`` to ``directory/sweep.nc`` (or ``sweep.zarr`` when its ``sweep_store``
+    attribute says so) atomically: a temporary file or store renamed over the old one, so a
+    reader or a crash never sees half a dataset; returns the path."""
+    counts = {s: int(np.sum(ds["status"].values == s)) for s in ("completed", "failed",
+                                                               "pending")}
+    out = ds.copy()
+    out.attrs.update({f"cases_{k}": v for k, v in counts.items()})
+    if out.attrs.get("sweep_store") == "zarr":
+        return _write_zarr(out, Path(directory))
     from flexitube.io.netcdf import _netcdf4
 
     _netcdf4()
     path = Path(directory) / SWEEP_FILE
     tmp = path.with_name(f".{SWEEP_FILE}.{os.getpid()}.tmp")
-    counts = {s: int(np.sum(ds["status"].values == s)) for s in ("completed", "failed",
-                                                               "pending")}
-    out = ds.copy()
-    out.attrs.update({f"cases_{k}": v for k, v in counts.items()})
     encoding = {name: {"dtype": str} for name in out.variables if out[name].dtype == object}
     try:
         out.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
@@ -159,23 +166,62 @@ def write(ds, directory) -> Path:
     return path
 
 
+def _write_zarr(out, directory: Path) -> Path:
+    """``out`` as ``directory/sweep.zarr``: written beside it, then swapped in by two
+    renames (a directory cannot be replaced in one), the old store removed after."""
+    import shutil
+
+    path = directory / SWEEP_ZARR
+    tmp = directory / f".{SWEEP_ZARR}.{os.getpid()}.tmp"
+    old = directory / f".{SWEEP_ZARR}.{os.getpid()}.old"
+    for name in list(out.variables):
+        if out[name].dtype == object:  # text: fixed-width unicode, which zarr stores as is
+            out[name] = out[name].astype(str)
+    try:
+        # zarr format 2: its spec covers fixed-width text and consolidated metadata, so any
+        # zarr reader opens the store (format 3 has neither yet)
+        out.to_zarr(tmp, mode="w", consolidated=True, zarr_format=2)
+        if path.exists():
+            os.replace(path, old)
+        os.replace(tmp, path)
+    finally:
+        for leftover in (tmp, old):
+            if leftover.exists():
+                shutil.rmtree(leftover)
+    return path
+
+
 def is_sweep(path) -> bool:
-    """Whether ``path`` is a sweep directory (holds ``sweep.nc``) or a ``sweep.nc`` file."""
+    """Whether ``path`` is a sweep directory (holds ``sweep.nc`` or ``sweep.zarr``), a
+    ``sweep.nc`` file or a ``sweep.zarr`` store."""
     p = Path(path)
-    return (p.is_dir() and (p / SWEEP_FILE).is_file()) or (p.is_file() and p.name == SWEEP_FILE)
+    if p.is_dir():
+        return (p / SWEEP_FILE).is_file() or (p / SWEEP_ZARR).is_dir() or p.name == SWEEP_ZARR
+    return p.is_file() and p.name == SWEEP_FILE
 
 
 def load_sweep(path):
-    """Read a sweep's ``sweep.nc`` (or a sweep directory) into memory as an
-    ``xarray.Dataset``; ParameterError (RESULTS) when it is missing or unreadable."""
+    """Read a sweep's dataset (``sweep.nc``, ``sweep.zarr``, or a sweep directory holding
+    one) into memory as an ``xarray.Dataset``; ParameterError (RESULTS) when it is missing
+    or unreadable."""
     from flexitube.io.netcdf import read_netcdf
 
     p = Path(path)
-    if p.is_dir():
-        p = p / SWEEP_FILE
-    if not p.is_file():
-        raise ParameterError("RESULTS", "no sweep.nc here", str(path))
-    ds = read_netcdf(p)
+    if p.is_dir() and p.name != SWEEP_ZARR:
+        p = p / SWEEP_ZARR if (p / SWEEP_ZARR).is_dir() else p / SWEEP_FILE
+    if p.name == SWEEP_ZARR and p.is_dir():
+        import xarray as xr
+
+        try:
+            ds = xr.open_zarr(p).load()
+        except Exception as exc:  # zarr raises several kinds for a damaged store
+            reason = " ".join(str(exc).split())[:200]
+            raise ParameterError("RESULTS", f"not a readable zarr store ({reason})",
+                                 str(p)) from None
+    elif p.is_file():
+        ds = read_netcdf(p)
+    else:
+        raise ParameterError("RESULTS", "no sweep.nc or sweep.zarr here", str(path))
     if "status" not in ds or ds.attrs.get("sweep_what") not in ANALYSES:
         raise ParameterError("RESULTS", "is a netCDF file but not a flexitube sweep", str(p))
     return ds

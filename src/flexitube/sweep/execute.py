@@ -62,6 +62,9 @@ class Sweep:
     overrides: tuple[tuple[str, ...], ...]
     definition: dict
     digest: str
+    #: the sweep dataset's format, "netcdf" (sweep.nc) or "zarr" (sweep.zarr); not part of
+    #: the definition: it does not change any case
+    store: str = "netcdf"
 
     @property
     def size(self) -> int:
@@ -323,6 +326,8 @@ def open_directory(sweep: Sweep, out, *, restart: bool = False) -> tuple[Path, d
         for path in (definition_file, directory / sweepdata.SWEEP_FILE):
             if path.exists():
                 path.unlink()
+        if (directory / sweepdata.SWEEP_ZARR).is_dir():
+            shutil.rmtree(directory / sweepdata.SWEEP_ZARR)
         if cases.is_dir():
             shutil.rmtree(cases)
     _atomic_json(definition_file, {"digest": sweep.digest, "definition": sweep.definition,
@@ -347,6 +352,7 @@ def attributes(sweep: Sweep) -> dict:
         "sweep_vary": "\n".join(sweep.definition["vary"]),
         "sweep_keys": "\n".join(v.key for v in sweep.varies),
         "sweep_digest": sweep.digest,
+        "sweep_store": sweep.store,
         "sweep_samples": -1 if sweep.definition["samples"] is None else sweep.definition["samples"],
         "sweep_seed": -1 if sweep.definition["seed"] is None else sweep.definition["seed"],
         "case_name": sweep.base.name,
