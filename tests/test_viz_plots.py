@@ -9,6 +9,7 @@ import re
 import shutil
 import subprocess
 import tempfile
+import warnings
 
 import numpy as np
 import pytest
@@ -84,10 +85,14 @@ def test_gif_and_mp4(results, tmp_path):
     import imageio_ffmpeg
 
     mp4 = animate(ds, tmp_path / "a.mp4", max_frames=12, fps=10)
-    reader = imageio_ffmpeg.read_frames(str(mp4))
-    meta = next(reader)
-    assert tuple(meta["size"]) == (512, 320)
-    assert sum(1 for _ in reader) == 12
+    # the test's reader (imageio-ffmpeg's read_frames) forks its ffmpeg, which warns in a
+    # process where JAX runs; the export itself does not (test_mp4_after_jax_started_...)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="os.fork", category=RuntimeWarning)
+        reader = imageio_ffmpeg.read_frames(str(mp4))
+        meta = next(reader)
+        assert tuple(meta["size"]) == (512, 320)
+        assert sum(1 for _ in reader) == 12
     with pytest.raises(ParameterError, match=r"^--out: must end in .gif or .mp4"):
         animate(ds, tmp_path / "a.avi")
     part = animate(ds, tmp_path / "part.gif", fps=10, start=2.0)  # the last second
