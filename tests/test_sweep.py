@@ -478,6 +478,24 @@ def test_sweep_plot_of_one_key_draws_each_quantity_against_it(tmp_path, capsys):
                                                     "bending frequency (Hz)"]
 
 
+def test_sweep_plot_marks_a_reference_value_with_a_ratio_axis(tmp_path, capsys):
+    from flexitube.viz.sweep import sweep_figure
+
+    out = _synthetic(tmp_path, ["fluid.speed=1:3:7"], "run")
+    fig = sweep_figure(sweepdata.load_sweep(out), reference=2.0)
+    top = [c for ax in fig.axes for c in ax.child_axes if c.get_xlabel() == "fluid.speed / 2"]
+    assert len(top) == 1  # the secondary axis of U / U_ref
+    # its scale is the key's divided by the reference: 3 m/s reads 1.5
+    assert top[0]._functions[0](3.0) == 1.5
+    dashed = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    assert len(dashed) == 2 and all(ln.get_xdata()[0] == 2.0 for ln in dashed)
+    assert run(["plot", str(out), "--reference", "4.13", "--out",
+                str(tmp_path / "r.png")]) == 0
+    capsys.readouterr()
+    assert run(["plot", str(out), "--reference", "-1"]) == 2
+    _one_line_error(capsys, "--reference: must be a positive number")
+
+
 def test_sweep_plot_of_two_keys_draws_a_map_per_quantity(tmp_path):
     from flexitube.viz.sweep import sweep_figure
 

@@ -48,6 +48,9 @@ def plot(
     dpi: Annotated[int, typer.Option(min=20, max=1200, help="Resolution of raster images.")] = 120,
     frame: Annotated[str, typer.Option("--frame", help=FRAME_HELP)] = "auto",
     exaggerate: Annotated[float, typer.Option("--exaggerate", help=EXAGGERATE_HELP)] = 1.0,
+    reference: Annotated[float | None, typer.Option(
+        "--reference", help="On a sweep of one key: mark this value of the key (e.g. the "
+        "critical speed) and add a top axis of key / value.")] = None,
 ) -> None:
     """Plot a run: tip motion, energy budget, space–time map or snapshots of the tube.
 
@@ -66,8 +69,11 @@ def plot(
         quantities(ds, quantity)
         target = writable_file(_out_path(results, out, "sweep.png"), "--out",
                                (".png", ".pdf", ".svg"))
-        _echo_written(save_sweep_figure(ds, target, quantity, dpi=dpi))
+        _echo_written(save_sweep_figure(ds, target, quantity, dpi=dpi, reference=reference))
         return
+    if reference is not None:
+        raise ParameterError("--reference", "is for a sweep directory (flexitube sweep)",
+                             reference)
     if what not in KINDS:
         raise ParameterError("--what", f"must be one of {', '.join(KINDS)}", what)
     check_frame(frame, exaggerate)

@@ -98,7 +98,7 @@ def _failed_marks(ax, x, failed):
                 transform=trans, clip_on=False, label="failed")
 
 
-def _one_key(fig, ds, key, names):
+def _one_key(fig, ds, key, names, reference=None):
     kinds = _flat(ds, "kind").astype(str)
     status = _flat(ds, "status").astype(str)
     x, labels = _positions(_flat(ds, key))
@@ -124,6 +124,13 @@ def _one_key(fig, ds, key, names):
     axes[-1].set_xlabel(_label(ds, key))
     if labels is not None:
         axes[-1].set_xticks(range(len(labels)), labels)
+    if reference is not None and labels is None:
+        # the key in units of a reference value (a critical speed: U/U_cr), on top
+        for ax in axes:
+            ax.axvline(reference, color="0.3", ls="--", lw=1, zorder=0)
+        top = axes[0].secondary_xaxis("top", functions=(lambda v: v / reference,
+                                                         lambda r: r * reference))
+        top.set_xlabel(f"{key} / {reference:g}")
     return axes
 
 
@@ -171,10 +178,13 @@ def _two_keys(fig, ds, keys, names):
     return axes
 
 
-def sweep_figure(ds, what: str | None = None):
+def sweep_figure(ds, what: str | None = None, reference: float | None = None):
     """The figure of a sweep Dataset (:func:`flexitube.sweep.dataset.load_sweep`): one
     axes per quantity (:func:`quantities`), against one swept key or over two
-    (module docstring). ParameterError (RESULTS) for a sweep of more than two keys."""
+    (module docstring). ``reference`` (in the swept key's unit, one numeric key only): a
+    dashed line there and a top axis of key / reference (e.g. the flow speed over the
+    critical speed). ParameterError (RESULTS) for a sweep of more than two keys, and
+    (--reference) for a reference that is not a positive number or a sweep of two keys."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -187,10 +197,14 @@ def sweep_figure(ds, what: str | None = None):
     done = int((ds["status"].values == "completed").sum())
     failed = int((ds["status"].values == "failed").sum())
     total = int(ds["case"].size)
+    if reference is not None and (len(keys) != 1 or not np.isfinite(reference)
+                                  or reference <= 0):
+        raise ParameterError("--reference", "must be a positive number, for a sweep of one "
+                             "numeric key", reference)
     if len(keys) == 1:
         fig = Figure(figsize=(8, 1.4 + 2.6 * len(names)), layout="constrained")
         FigureCanvasAgg(fig)
-        _one_key(fig, ds, keys[0], names)
+        _one_key(fig, ds, keys[0], names, reference)
     else:
         fig = Figure(figsize=(5.2 * len(names), 4.6), layout="constrained")
         FigureCanvasAgg(fig)
@@ -203,12 +217,13 @@ def sweep_figure(ds, what: str | None = None):
     return fig
 
 
-def save_sweep_figure(ds, path, what: str | None = None, dpi: int = 120):
+def save_sweep_figure(ds, path, what: str | None = None, dpi: int = 120,
+                      reference: float | None = None):
     """Write :func:`sweep_figure` to ``path`` (PNG, PDF or SVG by suffix; ``dpi`` dots per
-    inch); returns the path."""
+    inch; ``reference`` as there); returns the path."""
     from pathlib import Path
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    sweep_figure(ds, what).savefig(path, dpi=dpi)
+    sweep_figure(ds, what, reference).savefig(path, dpi=dpi)
     return path
