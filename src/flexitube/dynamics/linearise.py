@@ -43,6 +43,7 @@ from flexitube.dynamics.equilibrium import equilibrium, steady_flux
 from flexitube.dynamics.layout import make_layout
 from flexitube.dynamics.state import State
 from flexitube.dynamics.system import TubeSystem
+from flexitube.model.rotations import _MATRIX as _QUAT_MATRIX
 from flexitube.stability.quadeig import companion_eig, single_threaded_blas
 
 
@@ -51,10 +52,12 @@ class LinearSystem:
     """M ẍ + C ẋ + K x − Gᵀδμ = 0, G x = 0, about a steady state.
 
     Unreduced (sparse, SciPy CSR): ``M_full``, ``C_full``, ``K_full`` over the free
-    coordinates, ``G`` (one row per fluid element); ``free`` is the index of each free
-    coordinate in the flat (r (n_nodes × 3), θ (N × 3), χ (n_nodes)) vector (SI per
-    coordinate: m, rad, m³). Reduced (dense, computed when first used) in the coordinates y
-    of x = Z y: ``Z`` (orthonormal null-space basis of G), ``M``, ``C``, ``K``.
+    coordinates, ``G`` (one row per fluid element, then, for an open tube without clamped
+    end, the rows that remove its null rotations about the axis: :func:`linear_system`);
+    ``free`` is the index of each free coordinate in the flat (r (n_nodes × 3), θ (N × 3),
+    χ (n_nodes)) vector (SI per coordinate: m, rad, m³). Reduced (dense, computed when first
+    used) in the coordinates y of x = Z y: ``Z`` (orthonormal null-space basis of G), ``M``,
+    ``C``, ``K``.
     ``omega_resolved`` (rad/s): the top of the band in which the grid decides stability
     (:func:`flexitube.dynamics.bloch.stability_band`; ∞ when not known)."""
 
@@ -100,12 +103,14 @@ def _flux_of(sys: TubeSystem, state: State) -> float:
     return 0.0
 
 
-def _coordinates(sys: TubeSystem):
+def _coordinates(sys: TubeSystem, *, twist_gauge: bool = False):
     """(y, ẏ, μ global indices of :func:`~flexitube.dynamics.derivatives.assemble`, flat
     index of each y) for the linearisation's free coordinates, y in flat order and μ by
-    element. Supports, the inlet label and closed ends are fixed; for open tubes also the
-    rigid twist of a tube without clamped end (gauge)."""
-    lay = make_layout(sys, gauge=not sys.cyclic)
+    element. Supports, the inlet label and closed ends are fixed. ``twist_gauge``: also the
+    twist of element 0 of an open tube without clamped end (the gauge of the statics, which
+    removes the rigid rotation about the axis but makes the torsion that of a rod fixed in
+    twist at s = 0); the spectra remove that rotation by :func:`_rigid_constraints` instead."""
+    lay = make_layout(sys, gauge=twist_gauge and not sys.cyclic)
     var = dv.variable_slots(sys)
     free = var[:, :7] & ~lay.fixed[:, :7]
     cells, slots = np.nonzero(free)
@@ -123,13 +128,87 @@ def _coordinates(sys: TubeSystem):
     return y, yd, mu, flat[order]
 
 
-def linear_system(sys: TubeSystem, blocks, *, band: float | None = None) -> LinearSystem:
+#: Relative size (|A φ| against |A| |φ|, entry by entry) below which a rigid motion φ of
+#: :func:`_rigid_rotations` counts as a null vector of A = K, Kᵀ, G: cancellation to the
+#: equilibrium's residual, far above round-off and far below any elastic stiffness.
+RIGID_RTOL = 1e-7
+
+
+def _rigid_rotations(sys: TubeSystem, config, flat) -> list[np.ndarray]:
+    """The motions of an open tube without clamped end that may cost no energy, in the free
+    coordinates ``flat`` (flat indices, :class:`LinearSystem`; labels unchanged):
+
+    * the roll: every frame turned by one angle about its own tangent, θ_e = (1, 0, 0) in
+      body components (frames Λ exp(θ̂)), nodes at rest — a symmetry of a section with equal
+      bending stiffnesses and rotary inertias about d2 and d3, whatever the shape;
+    * the rigid rotation about the line through the end nodes (unit axis a along r_N − r_0):
+      δr_i = a × (r_i − r_0), θ_e = Λ_eᵀ a — a symmetry without loads fixed in space; the end
+      nodes lie on the axis, so pinned and sliding supports allow it.
+
+    About a straight tube the two are the same motion, its twist. None for rings, periodic
+    and clamped tubes."""
+    if sys.cyclic or sys.left.clamped or sys.right.clamped:
+        return []
+    nn, N = sys.n_nodes, sys.n_elements
+    roll = np.zeros(3 * nn + 3 * N + nn)
+    roll[3 * nn: 3 * nn + 3 * N: 3] = 1.0
+    out = [roll[flat]]
+    r = np.asarray(config.r, dtype=float)
+    a = r[-1] - r[0]
+    if np.linalg.norm(a) > 1e-9 * max(float(np.abs(r).max()), 1e-300):
+        a = a / np.linalg.norm(a)
+        q = np.asarray(config.q, dtype=float)
+        Lam = np.einsum("ei,ej,ijab->eab", q, q, _QUAT_MATRIX)
+        rot = np.zeros_like(roll)
+        rot[: 3 * nn] = np.cross(a, r - r[0]).ravel()
+        rot[3 * nn: 3 * nn + 3 * N] = np.einsum("eab,a->eb", Lam, a).ravel()
+        out.append(rot[flat])
+    return out
+
+
+def _rigid_constraints(phis, M, K, G) -> np.ndarray:
+    """The constraint rows φᵀM (one per independent null motion, a (rows × coordinates)
+    array) that remove the null modes among the motions ``phis`` (:func:`_rigid_rotations`)
+    from the linearised system: those that are null vectors of K, Kᵀ and G (not, e.g., the
+    rigid rotation of a tube bent under gravity, or the roll of a section with unequal
+    bending stiffnesses).
+
+    Mass-orthogonality: where also Cφ = Cᵀφ = 0 (the motion is undamped, as the twist of a
+    straight tube), φᵀ(λ²M + λC + K)v = λ²φᵀMv = 0 for every eigenpair (λ ≠ 0, v), so every
+    other mode satisfies the constraints with zero multipliers: they remove the null Jordan
+    pairs (λ = 0 twice, which round-off splits into a growing and a decaying eigenvalue) and
+    leave the rest of the spectrum exactly as it is (a gauge fixing one coordinate would
+    change it: the torsion of a rod fixed in twist at one end)."""
+    kept = []
+    for phi in phis:
+        if not np.any(phi):
+            continue
+        aphi = np.abs(phi)
+        if any(np.abs(A @ phi).max() > RIGID_RTOL * max((abs(A) @ aphi).max(), 1e-300)
+               for A in ((K, K.T, G) if G.shape[0] else (K, K.T))):
+            continue
+        P = np.array(kept + [phi]).T
+        if np.linalg.matrix_rank(P / np.linalg.norm(P, axis=0), tol=1e-8) == P.shape[1]:
+            kept.append(phi)
+    rows = [np.asarray(M.T @ phi).ravel() for phi in kept]
+    rows = [row / np.abs(row).max() for row in rows]
+    return np.array(rows).reshape(len(rows), M.shape[0])
+
+
+def linear_system(sys: TubeSystem, blocks, config, *, band: float | None = None
+                  ) -> LinearSystem:
     """:class:`LinearSystem` from the Jacobian blocks of
-    :func:`~flexitube.dynamics.derivatives.residual_and_jacobian` (module docstring).
-    ``band`` (rad/s): the band in which the grid decides stability, which belongs to the
-    tube at rest, so that the Doppler shift of the waves by the flow does not move it
-    (:func:`_rest_band`); by default that of ``blocks`` (a state without flow;
-    :func:`flexitube.dynamics.bloch.stability_band`)."""
+    :func:`~flexitube.dynamics.derivatives.residual_and_jacobian` (module docstring) at the
+    configuration ``config``. ``band`` (rad/s): the band in which the grid decides stability,
+    which belongs to the tube at rest, so that the Doppler shift of the waves by the flow
+    does not move it (:func:`_rest_band`); by default that of ``blocks`` (a state without
+    flow; :func:`flexitube.dynamics.bloch.stability_band`).
+
+    The null rotations of an open tube without clamped end — its twist as a whole about the
+    axis (:func:`_rigid_rotations`), λ = 0 twice, a Jordan pair that round-off splits into a
+    growing and a decaying eigenvalue — are removed by the last rows of G,
+    mass-orthogonality to them (:func:`_rigid_constraints`), which leave every other mode as
+    it is."""
     H = dv.assemble(blocks, sys.cyclic)
     y, yd, mu, flat = _coordinates(sys)
     Hy = H[y]
@@ -138,6 +217,9 @@ def linear_system(sys: TubeSystem, blocks, *, band: float | None = None) -> Line
     M = Hd[:, yd]
     C = Hd[:, y] - Hy[:, yd]
     G = H[mu][:, y]
+    R = _rigid_constraints(_rigid_rotations(sys, config, flat), M, K, G)
+    if R.shape[0]:
+        G = sp.vstack([G, sp.csr_matrix(np.where(np.abs(R) > 1e-14, R, 0.0))]).tocsr()
     from flexitube.dynamics.bloch import stability_band, symbol
 
     w_res = band if band is not None else stability_band(symbol(sys, blocks), sys.tube)
@@ -162,8 +244,8 @@ def linearise(sys: TubeSystem, state, *, flux: float | None = None) -> LinearSys
     if blocks is None:
         _, blocks = dv.residual_and_jacobian(sys, state.config, state.mu, float(flux), 0.0)
     if float(flux) == 0.0:
-        return linear_system(sys, blocks)
-    return linear_system(sys, blocks, band=_rest_band(sys, state))
+        return linear_system(sys, blocks, state.config)
+    return linear_system(sys, blocks, state.config, band=_rest_band(sys, state))
 
 
 # the bands of the tubes at rest met so far (fingerprint → rad/s): a flow sweep linearises

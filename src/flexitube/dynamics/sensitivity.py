@@ -81,7 +81,10 @@ def steady_state(sys: TubeSystem, *, tol: float = 1e-11, max_iter: int = 30):
 
 def linear_matrices(sys: TubeSystem, cfg: Config, mu, flux):
     """Dense (M, C, K, G) of :func:`flexitube.dynamics.linearise.linear_system` as JAX
-    arrays (differentiable), over the same coordinates."""
+    arrays (differentiable), over the same coordinates but for the null rotations of an open
+    tube without clamped end: here the statics' gauge fixes the twist of element 0 (no
+    constraint rows), which removes them too but makes the torsion that of a rod fixed in
+    twist at one end; about a straight tube the other blocks are the same."""
     from flexitube.dynamics.linearise import _coordinates
 
     _, blocks = dv.residual_and_jacobian(sys, cfg, mu, flux, 0.0)
@@ -91,7 +94,7 @@ def linear_matrices(sys: TubeSystem, cfg: Config, mu, flux):
     vals = jnp.concatenate([lo.ravel(), d.ravel(), up.ravel()])
     keep = (cols >= 0) & (cols < n)
     H = jnp.zeros((n, n)).at[rows[keep] % n, cols[keep] % n].add(vals[keep])
-    y, yd, m, _ = _coordinates(sys)
+    y, yd, m, _ = _coordinates(sys, twist_gauge=True)
     K = -H[np.ix_(y, y)]
     M = H[np.ix_(yd, yd)]
     C = H[np.ix_(yd, y)] - H[np.ix_(y, yd)]
