@@ -306,31 +306,82 @@ every = 0.002
 
 @pytest.mark.slow
 def test_a_run_sweep_equals_each_run_alone(tmp_path):
+    # 2 x 2 cases of one structure on one worker: one vmapped ensemble of 4 members
     from flexitube.case.runner import run_case
+    from flexitube.io.netcdf import load
     from flexitube.viz.plots import energy_balance, energy_scale
 
     case_file = tmp_path / "tiny.toml"
     case_file.write_text(TINY)
     out = tmp_path / "runs"
-    assert run(["sweep", str(case_file), "--vary", "fluid.speed=[1.0, 3.0]", "--out",
-                str(out), "--workers", "1", "-q"]) == 0
+    assert run(["sweep", str(case_file), "--vary", "fluid.speed=[1.0, 3.0]", "--vary",
+                "tube.youngs_modulus=[5e6, 8e6]", "--out", str(out), "--workers", "1",
+                "-q"]) == 0
     ds = sweepdata.load_sweep(out)
-    assert list(ds["status"].values) == ["completed", "completed"]
-    assert (out / "cases" / "1" / "results.nc").is_file()
-    for i, speed in enumerate((1.0, 3.0)):
-        alone = run_case(Case.from_string(TINY).with_overrides([f"fluid.speed={speed}"]),
-                         tmp_path / f"alone{i}")
-        row = ds.sel({"fluid.speed": speed})
-        assert str(row["kind"].values) == alone.summary.kind
-        np.testing.assert_allclose(float(row["amplitude"]), alone.summary.amplitude,
-                                   rtol=1e-9)
-        np.testing.assert_allclose(float(row["deflection"]), alone.summary.deflection,
-                                   rtol=1e-9)
-        results = __import__("flexitube").load(alone.results)
-        b = energy_balance(results)
-        expected = float(np.max(np.abs(b - b[0]))) / energy_scale(results)
-        np.testing.assert_allclose(float(row["energy_budget_error"]), expected, rtol=1e-6)
+    assert list(ds["status"].values.ravel()) == ["completed"] * 4
+    for speed in (1.0, 3.0):
+        for E in (5e6, 8e6):
+            case = Case.from_string(TINY).with_overrides([f"fluid.speed={speed}",
+                                                          f"tube.youngs_modulus={E}"])
+            alone = run_case(case, tmp_path / f"alone-{speed}-{E:g}")
+            row = ds.sel({"fluid.speed": speed, "tube.youngs_modulus": E})
+            case_dir = out / "cases" / str(int(row["case"]))
+            summary = json.loads((case_dir / "summary.json").read_text())
+            assert summary["ensemble_size"] == 4
+            assert str(row["kind"].values) == alone.summary.kind
+            # the members' Newton iterations share their Jacobian refreshes, so their
+            # iterates differ from a run of their own at the Newton tolerance (the case's
+            # integrator.tolerance 1e-10 on the update relative to the element length, 0.25 m
+            # here): positions agree to a few 1e-11 m at worst (measured 1e-14 to 5e-12 m),
+            # and so do the amplitudes and deflections (made of positions): 1e-9 m
+            np.testing.assert_allclose(float(row["amplitude"]), alone.summary.amplitude,
+                                       rtol=0, atol=1e-9)
+            np.testing.assert_allclose(float(row["deflection"]), alone.summary.deflection,
+                                       rtol=0, atol=1e-9)
+            with load(case_dir / "results.nc") as member, load(alone.results) as own:
+                assert member.attrs["ensemble_member"] == 1
+                assert member.attrs["ensemble_size"] == 4
+                assert member.attrs["summary_kind"] == own.attrs["summary_kind"]
+                assert member.attrs["case_sha256"] == own.attrs["case_sha256"]
+                assert set(member.data_vars) == set(own.data_vars)
+                assert member.sizes == own.sizes
+                np.testing.assert_allclose(member["position"].values, own["position"].values,
+                                           rtol=0, atol=1e-9)
+                np.testing.assert_allclose(member["time"].values, own["time"].values,
+                                           rtol=0, atol=0)
+                # energies to ~1e-12 of their scale: the budget error (a small difference
+                # of them) to that scale
+                b = energy_balance(own)
+                scale = energy_scale(own)
+                expected = float(np.max(np.abs(b - b[0]))) / scale
+            np.testing.assert_allclose(float(row["energy_budget_error"]), expected, rtol=0,
+                                       atol=1e-10)
     assert ds["amplitude"].attrs["units"] == "m" and ds["wall_time"].attrs["units"] == "s"
+
+
+def test_run_cases_are_batched_by_structure(tmp_path):
+    # two grids: two groups, each one ensemble of its 2 cases on one worker; split evenly
+    # on 2 workers; --batch 1 (and critical) runs every case alone
+    from flexitube.sweep.execute import batches
+
+    base = Case.from_string(TINY)
+    s = prepare(base, parse_varies(["discretisation.elements=[4, 5]",
+                                    "fluid.speed=[1.0, 2.0, 3.0, 4.0]"]))
+    assert sorted(batches(s, list(range(8)), 1, None)) == [[0, 1, 2, 3], [4, 5, 6, 7]]
+    assert sorted(batches(s, list(range(8)), 2, None)) == [[0, 1], [2, 3], [4, 5], [6, 7]]
+    assert sorted(batches(s, [0, 2, 3, 5], 1, None)) == [[0, 2, 3], [5]]
+    assert sorted(batches(s, list(range(8)), 1, 3)) == [[0, 1], [2, 3], [4, 5], [6, 7]]
+    assert batches(s, list(range(8)), 1, 1) == [[i] for i in range(8)]
+    # a duration or save interval of their own, or the well-posedness watch: alone
+    s = prepare(base, parse_varies(["run.duration=[0.02, 0.03]", "fluid.speed=[1.0, 2.0]"]))
+    assert sorted(batches(s, list(range(4)), 1, None)) == [[0, 1], [2, 3]]
+    watched = base.with_overrides(["cross_section.law=exponential",
+                                   "cross_section.a_curvature=-0.0015"])
+    s = prepare(watched, parse_varies(["fluid.speed=[1.0, 2.0]"]))
+    assert batches(s, [0, 1], 1, None) == [[0], [1]]
+    with pytest.raises(ParameterError, match="--batch"):
+        run_sweep(prepare(base, parse_varies(["fluid.speed=[1.0, 2.0]"]), "modes"),
+                  tmp_path / "x", batch=2)
 
 
 def test_a_failing_case_is_recorded_and_does_not_stop_the_sweep(local_sweep):

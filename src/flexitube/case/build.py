@@ -359,14 +359,25 @@ def _save_every(case: Case, dt: float) -> int:
     return max(1, int(round(case.save_every / dt)))
 
 
-def engine(case: Case) -> Engine:
-    """Everything :func:`~flexitube.case.runner.run_case` needs to simulate ``case``, with
-    the checkpoint of its time loop after each chunk and the restart from one
-    (:attr:`Engine.checkpoint`, :attr:`Engine.restore`)."""
-    import jax
+@dataclasses.dataclass
+class _Parts:
+    """What a run of a case is made of: its system, integrator, initial state and save
+    interval (steps), the placement, the results file's static fields and attributes, the
+    exact wave (or None), and ``emit(frames)``, the saved fields of a chunk of the time loop
+    in the laboratory frame (None when no frame of it is at or before the case's end)."""
 
-    from flexitube._jax import jnp
-    from flexitube.dynamics.simulate import Simulation
+    sys: object
+    integ: object
+    state0: object
+    save_every: int
+    place: Placement
+    static: dict
+    attrs: dict
+    wave: object
+    emit: object
+
+
+def _parts(case: Case, *, state: bool = True) -> _Parts:
     from flexitube.dynamics.state import reference_config
     from flexitube.io.schema import VARIABLES
 
@@ -378,7 +389,7 @@ def engine(case: Case) -> Engine:
         wave = exact_wave(case)
     sys = system(case, wave=wave)
     integ = integrator(case, sys)
-    state0 = initial_state(case, sys, wave=wave)
+    state0 = initial_state(case, sys, wave=wave) if state else None
     dt = float(integ.dt)
     save_every = _save_every(case, dt)
     ref = place.origin + np.asarray(reference_config(sys).r) @ place.R.T
@@ -387,12 +398,54 @@ def engine(case: Case) -> Engine:
               # joints: every node of a ring or periodic tube, the interior nodes otherwise
               "s_joint": s_node if sys.cyclic else s_node[1:-1],
               "reference_position": ref}
+    t_end = case.run.duration
 
+    def emit(frames):
+        keep = np.asarray(frames["time"]) <= t_end + 0.5 * dt
+        if not keep.any():
+            return None
+        kept = {k: np.asarray(v)[keep] for k, v in frames.items()
+                if k == "time" or k in VARIABLES}
+        return place.frame_to_lab(kept)
+
+    attrs = {"integrator": type(integ).__name__, "time_step_s": dt,
+             "save_every_steps": save_every, "elements": sys.n_elements}
+    if wave is not None:
+        from flexitube.case.travelling import describe
+
+        attrs["wave"] = describe(case, wave)
+    return _Parts(sys, integ, state0, save_every, place, static, attrs, wave, emit)
+
+
+def _analyse(case: Case, parts: _Parts):
+    if parts.wave is None:
+        return None
+    from flexitube.case.travelling import measure
+
+    place, wave = parts.place, parts.wave
+
+    def analyse(ds):
+        # back to the simulator's frame, where the exact profile lives
+        pos = (ds["position"].values - place.origin) @ place.R
+        return measure(case, wave, ds["time"].values, pos, ds["s_node"].values)
+
+    return analyse
+
+
+def engine(case: Case) -> Engine:
+    """Everything :func:`~flexitube.case.runner.run_case` needs to simulate ``case``, with
+    the checkpoint of its time loop after each chunk and the restart from one
+    (:attr:`Engine.checkpoint`, :attr:`Engine.restore`)."""
+    import jax
+
+    from flexitube._jax import jnp
+    from flexitube.dynamics.simulate import Simulation
+
+    parts = _parts(case)
     # The chunk size is static (one compile per structure): every run, whatever its length,
     # uses output.chunk; the frames of the last chunk past the run's end are never computed.
-    t_end = case.run.duration
-    sim = Simulation(sys, integ, state0, t1=t_end, save_every=save_every,
-                     chunk_frames=case.output.chunk)
+    sim = Simulation(parts.sys, parts.integ, parts.state0, t1=case.run.duration,
+                     save_every=parts.save_every, chunk_frames=case.output.chunk)
 
     def compile_loop():
         return sim.compile(), sim.from_cache
@@ -430,28 +483,99 @@ def engine(case: Case) -> Engine:
             except StopIteration as stop:
                 status = stop.value[1].get("status", "ok")
                 return None if status == "ok" else str(status)
-            keep = np.asarray(frames["time"]) <= t_end + 0.5 * dt
-            if keep.any():
-                kept = {k: np.asarray(v)[keep] for k, v in frames.items()
-                        if k == "time" or k in VARIABLES}
-                callback(place.frame_to_lab(kept))
+            kept = parts.emit(frames)
+            if kept is not None:
+                callback(kept)
 
-    attrs = {"integrator": type(integ).__name__, "time_step_s": dt,
-             "save_every_steps": save_every, "elements": sys.n_elements}
-    analyse = None
-    if wave is not None:
-        from flexitube.case.travelling import describe, measure
+    return Engine(static=parts.static, t_end=case.run.duration, run=run, attrs=parts.attrs,
+                  analyse=_analyse(case, parts), compile=compile_loop,
+                  checkpoint=checkpoint, restore=restore)
 
-        attrs["wave"] = describe(case, wave)
 
-        def analyse(ds):
-            # back to the simulator's frame, where the exact profile lives
-            pos = (ds["position"].values - place.origin) @ place.R
-            return measure(case, wave, ds["time"].values, pos, ds["s_node"].values)
+# ---------------------------------------------------------------------------------------------
+# ensembles: cases of one structure in one vmapped time loop
 
-    return Engine(static=static, t_end=case.run.duration, run=run, attrs=attrs,
-                  analyse=analyse, compile=compile_loop, checkpoint=checkpoint,
-                  restore=restore)
+
+def ensemble_key(case: Case):
+    """What cases must share to run as one ensemble
+    (:func:`flexitube.dynamics.simulate_ensemble`), as a hashable value, or None for a case
+    that runs on its own: one with a custom cross-section law (its code is not run to
+    group it), or whose flow area depends on the curvature (its run needs the
+    well-posedness watch, which ensembles do not run). The key is the tube structure (the
+    pytree structure of the system: grid, topology, ends, which terms exist), the
+    integrator's settings, the save interval, the duration and the chunk size."""
+    import jax
+
+    from flexitube.dynamics.simulate import _watch
+
+    if case.custom_code() is not None:
+        return None
+    parts = _parts(case, state=False)
+    if _watch(parts.sys):
+        return None
+    return (str(jax.tree.structure(parts.sys)), repr(parts.integ), parts.save_every,
+            float(case.run.duration), int(case.output.chunk))
+
+
+def ensemble_engines(cases: list[Case]) -> tuple[list[Engine], float]:
+    """Run ``cases`` (one :func:`ensemble_key`) as one ensemble and return an
+    :class:`~flexitube.case.runner.Engine` per case, for
+    :func:`~flexitube.case.runner.run_case`, that hands on that member's frames in the
+    chunks and with the stops (:func:`flexitube.dynamics.simulate.stop_event`) of a run of
+    its own, and the seconds the ensemble took. The members' results differ from their own
+    runs at the Newton tolerance (their Jacobian refreshes are shared); the results files
+    say ``ensemble_member = true`` and ``ensemble_size``. Raises ParameterError if the
+    cases do not share one structure."""
+    import time
+
+    from flexitube.dynamics.ensemble import simulate_ensemble
+    from flexitube.dynamics.simulate import _watch, stop_event
+
+    start = time.perf_counter()
+    parts = [_parts(c) for c in cases]
+    keys = {ensemble_key(c) for c in cases}
+    if len(keys) != 1 or None in keys:
+        raise ParameterError("cases", "must share one ensemble key (structure, integrator, "
+                             "save interval, duration, chunk)", f"{len(keys)} keys")
+    for p in parts:
+        if hasattr(p.integ, "check"):
+            p.integ.check(p.sys)
+    if len({float(np.asarray(p.state0.t)) for p in parts}) != 1:
+        raise ParameterError("initial", "the members of an ensemble must start at one time")
+    first, case0 = parts[0], cases[0]
+    chunk = int(case0.output.chunk)
+    sol = simulate_ensemble([p.sys for p in parts], first.integ, [p.state0 for p in parts],
+                            t1=case0.run.duration, save_every=first.save_every,
+                            chunk_frames=chunk)
+    seconds = time.perf_counter() - start
+    n_frames = sol.frames["time"].shape[1]
+
+    def member(k: int) -> Engine:
+        case, p = cases[k], parts[k]
+        check_flow = bool(p.sys.has_fluid)
+        watch = _watch(p.sys)
+
+        def run(callback):
+            for i in range(0, n_frames, chunk):
+                frames = {n: v[k, i:i + chunk] for n, v in sol.frames.items()}
+                event = stop_event(p.sys, p.integ, frames, p.save_every, watch=watch,
+                                   check_flow=check_flow)
+                if event is not None:
+                    frames = {n: v[: event[0] + 1] for n, v in frames.items()}
+                kept = p.emit(frames)
+                if kept is not None:
+                    callback(kept)
+                if event is not None:
+                    return event[1]
+                if not np.isfinite(frames["position"]).all():
+                    return "diverged (non-finite state)"
+            return None
+
+        attrs = {**p.attrs, "ensemble_member": True, "ensemble_size": len(cases)}
+        return Engine(static=p.static, t_end=case.run.duration, run=run, attrs=attrs,
+                      analyse=_analyse(case, p))
+
+    return [member(k) for k in range(len(cases))], seconds
 
 
 # ---------------------------------------------------------------------------------------------

@@ -45,6 +45,10 @@ def sweep(
     workers: Annotated[int | None, typer.Option(
         "--workers", min=1, help="Worker processes of the local cluster (default: one per "
         "core).")] = None,
+    batch: Annotated[int | None, typer.Option(
+        "--batch", min=1, help="With --what run: cases of one structure per vmapped ensemble "
+        "(default: the work shared evenly among the workers, at most 16; 1: every case "
+        "alone).")] = None,
     restart: Annotated[bool, typer.Option(
         "--restart", help="Delete the sweep in --out and start over.")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")] = False,
@@ -79,7 +83,7 @@ def sweep(
     try:
         with _sigterm_interrupts():
             result = run_sweep(s, Path(out), scheduler=scheduler, workers=workers,
-                               restart=restart, progress=reporter)
+                               restart=restart, progress=reporter, batch=batch)
     except KeyboardInterrupt as exc:
         how = "terminated" if isinstance(exc, Terminated) else "interrupted"
         console.print(f"{how}: the finished cases are recorded in {escape(out)}; run the same "

@@ -311,13 +311,8 @@ class Simulation:
             stats["max_newton_iterations"] = max(stats["max_newton_iterations"],
                                                  int(frames["newton_iterations"].max()))
             stats["newton_failures"] += int(frames["newton_failures"].sum())
-            # the earliest reason to stop (on the same frame, the first one listed)
-            events = [_first_event(system, frames, dt) if watch else None,
-                      _flow_event(system, frames) if self.check_flow else None,
-                      _domain_event(system, frames),
-                      _newton_event(self.integrator, frames, save_every)]
-            event = min((e for e in events if e is not None), key=lambda e: e[0],
-                        default=None)
+            event = stop_event(system, self.integrator, frames, save_every, watch=watch,
+                               check_flow=self.check_flow)
             if event is not None:
                 # stop at the first ill-posed / step-unstable instant: later frames are not
                 # physics
@@ -384,6 +379,21 @@ def run_steps(system: TubeSystem, integrator, state0: State, n_steps: int) -> St
 
     st, _ = jax.lax.scan(body, st, None, length=int(n_steps))
     return st.without_cache() if hasattr(st, "without_cache") else st
+
+
+def stop_event(system: TubeSystem, integrator, frames: dict, save_every: int, *,
+               watch: bool, check_flow: bool):
+    """(frame index, status message) of the earliest reason in a chunk of ``frames`` to stop
+    a run (on the same frame, the first one listed: ill-posed or step-unstable with
+    ``watch``, the flow conditions with ``check_flow``, outside the model's domain, a Newton
+    solve that did not converge), or ``None``; what :class:`Simulation` checks after every
+    chunk."""
+    dt = float(integrator.dt)
+    events = [_first_event(system, frames, dt) if watch else None,
+              _flow_event(system, frames) if check_flow else None,
+              _domain_event(system, frames),
+              _newton_event(integrator, frames, save_every)]
+    return min((e for e in events if e is not None), key=lambda e: e[0], default=None)
 
 
 def _finite_frames(frames: dict) -> int:

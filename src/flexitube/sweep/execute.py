@@ -21,8 +21,13 @@ A sweep directory holds::
 Resuming: a case whose ``summary.json`` exists is finished and not run again; a directory
 whose definition hash differs is refused unless ``restart`` (``--restart``) is given.
 
-Cases run one per task; cases that share one structure are not batched into a vmapped
-ensemble (:func:`flexitube.dynamics.simulate_ensemble`).
+Ensembles (``--what run``): the cases that share one structure, integrator settings, save
+interval, duration and chunk size (:func:`flexitube.case.build.ensemble_key`) run in
+batches, each one task and one vmapped ensemble (:func:`run_batch`,
+:func:`flexitube.dynamics.simulate_ensemble`); each member's directory is written by
+:func:`flexitube.case.runner.run_case` as a run of its own would be. Cases with a custom
+cross-section law or a curvature-dependent flow area (the well-posedness watch, which
+ensembles do not run) run alone, one per task, as ``modes`` and ``critical`` cases do.
 """
 
 from __future__ import annotations
@@ -156,11 +161,11 @@ def _energy_budget_error(results) -> float | None:
     return worst / scale if scale > 0 else None
 
 
-def _run(case, directory: Path) -> dict:
+def _run(case, directory: Path, engine=None) -> dict:
     from flexitube.case.runner import run_case
     from flexitube.io.netcdf import load
 
-    result = run_case(case, directory)
+    result = run_case(case, directory, engine=engine)
     s = result.summary
     out = {"status": result.status, "reason": ""}
     if result.status != "completed":
@@ -204,7 +209,15 @@ def _critical(case, directory: Path, param: str) -> dict:
             "message": result.message}
 
 
-def run_one(task: dict) -> dict:
+def _task_case(task: dict):
+    from flexitube.case import Case
+
+    base = Case.from_string(task["text"], path=task["path"],
+                            allow_code_outside=task["allow_code_outside"])
+    return base.with_overrides(task["overrides"])
+
+
+def run_one(task: dict, *, engine=None, shared: float = 0.0, members: int = 1) -> dict:
     """Run one case of a sweep and return its summary (never raises for the case's own
     failures). ``task``: ``index``, ``text`` and ``path`` of the base case file,
     ``allow_code_outside``, ``overrides`` (``KEY=VALUE``), ``values`` ({key: value}),
@@ -213,8 +226,10 @@ def run_one(task: dict) -> dict:
     Writes ``directory/summary.json``: the ``values`` and ``overrides``, ``status``
     (completed, failed), ``reason`` (one line), ``wall_time`` (s), ``message`` and the
     quantities of :data:`flexitube.sweep.dataset.QUANTITIES` (SI; None where the case
-    has none), and returns it."""
-    from flexitube.case import Case
+    has none), and returns it. ``engine`` (``--what run``): a member's engine of an
+    ensemble (:func:`run_batch`) instead of the case's own run; ``shared`` (s) is its share
+    of the ensemble's time, added to ``wall_time``; ``members`` the ensemble's size
+    (``ensemble_size`` of the summary)."""
     from flexitube.cli.simulation import enable_compilation_cache
 
     start = time.perf_counter()
@@ -223,13 +238,13 @@ def run_one(task: dict) -> dict:
     summary = {"index": task["index"], "values": task["values"],
                "overrides": list(task["overrides"]), "what": task["what"],
                "digest": task["digest"]}
+    if task["what"] == "run":
+        summary["ensemble_size"] = members
     try:
         enable_compilation_cache()
-        base = Case.from_string(task["text"], path=task["path"],
-                                allow_code_outside=task["allow_code_outside"])
-        case = base.with_overrides(task["overrides"])
+        case = _task_case(task)
         if task["what"] == "run":
-            summary |= _run(case, directory)
+            summary |= _run(case, directory, engine)
         elif task["what"] == "modes":
             summary |= _modes(case, directory)
         else:
@@ -240,9 +255,78 @@ def run_one(task: dict) -> dict:
         summary |= {"status": "failed", "reason": one_line(f"{type(exc).__name__}: {exc}", 300)}
     if summary["status"] == "failed" and not summary.get("kind"):
         summary["kind"] = "failed"
-    summary["wall_time"] = time.perf_counter() - start
+    summary["wall_time"] = time.perf_counter() - start + shared
     _atomic_json(directory / sweepdata.SUMMARY_FILE, summary)
     return summary
+
+
+def run_batch(tasks: list[dict]) -> list[dict]:
+    """Run the ``--what run`` cases of ``tasks`` (one ensemble key,
+    :func:`flexitube.case.build.ensemble_key`) as one vmapped ensemble
+    (:func:`flexitube.case.build.ensemble_engines`) and write each case's directory as
+    :func:`run_one` would; returns their summaries. If the ensemble cannot be run (the
+    members' structures differ after all, an initial state or the ensemble itself fails),
+    every case runs on its own (:func:`run_one`), so that a case's failure is reported as
+    its own."""
+    if len(tasks) == 1:
+        return [run_one(tasks[0])]
+    try:
+        from flexitube.case.build import ensemble_engines
+        from flexitube.cli.simulation import enable_compilation_cache
+
+        enable_compilation_cache()
+        engines, seconds = ensemble_engines([_task_case(t) for t in tasks])
+    except Exception:  # noqa: BLE001  (each case then runs, and fails, on its own)
+        return [run_one(t) for t in tasks]
+    n = len(tasks)
+    return [run_one(t, engine=e, shared=seconds / n, members=n)
+            for t, e in zip(tasks, engines, strict=True)]
+
+
+#: most members of one ensemble (benchmarks/README.md: beyond a few members the vmapped
+#: loop of this machine gains little per member, beyond 16 it loses)
+MAX_BATCH = 16
+
+#: most bytes of saved frames (estimated as for the disk space check,
+#: :func:`flexitube.case.runner.results_size`) that one ensemble holds in memory: fewer
+#: members per batch where its cases save more
+ENSEMBLE_MEMORY = 2e9
+
+
+def batches(sweep: Sweep, todo: list[int], workers: int, batch: int | None) -> list[list[int]]:
+    """The unfinished cases ``todo`` of a ``--what run`` sweep split into the lists of cases
+    that run as one task: cases of one ensemble key
+    (:func:`flexitube.case.build.ensemble_key`) in ensembles of ``batch`` members (default:
+    the group shared evenly among ``workers``, at most :data:`MAX_BATCH`), the others alone;
+    ``batch`` 1, or another analysis than run: every case alone. Fewer members where
+    their saved frames would exceed :data:`ENSEMBLE_MEMORY`."""
+    if sweep.what != "run" or batch == 1 or len(todo) < 2:
+        return [[i] for i in todo]
+    from flexitube.case.build import ensemble_key
+    from flexitube.case.runner import results_size
+
+    groups: dict = {}
+    alone = []
+    room = {}
+    for i in todo:
+        try:
+            case = sweep.base.with_overrides(sweep.overrides[i])
+            key = ensemble_key(case)
+        except Exception:  # noqa: BLE001  (the case's own run reports it)
+            key = None
+        if key is None:
+            alone.append([i])
+        else:
+            groups.setdefault(key, []).append(i)
+            # the ensemble holds its members' frames until it ends
+            room.setdefault(key, int(ENSEMBLE_MEMORY // max(results_size(case)[1], 1)))
+    out = []
+    for key, members in groups.items():
+        size = batch or min(MAX_BATCH, max(1, math.ceil(len(members) / max(workers, 1))))
+        size = max(1, min(size, room[key]))
+        n = math.ceil(len(members) / size)  # as even as the size allows
+        out += [members[k * len(members) // n:(k + 1) * len(members) // n] for k in range(n)]
+    return out + alone
 
 
 # ---------------------------------------------------------------------------------------------
@@ -423,14 +507,21 @@ class SweepResult:
 
 
 def run_sweep(sweep: Sweep, out, *, scheduler: str | None = None, workers: int | None = None,
-              restart: bool = False, progress=None) -> SweepResult:
+              restart: bool = False, progress=None, batch: int | None = None) -> SweepResult:
     """Run the unfinished cases of ``sweep`` into the directory ``out`` (see the module's
     docstring) on a LocalCluster of ``workers`` processes (default: one per CPU) or on the
     Dask scheduler at ``scheduler`` (``tcp://HOST:PORT``; its workers must see ``out`` at
     the same path). ``progress`` (optional) has ``start(total, done)``, ``advance(summary)``
     and ``close()`` (:class:`flexitube.sweep.progress.SweepProgress`). ``sweep.nc`` is
     written before the first case, after cases finish (at most every
-    :data:`WRITE_INTERVAL` s) and at the end, also when interrupted."""
+    :data:`WRITE_INTERVAL` s) and at the end, also when interrupted. ``batch``
+    (``--what run``): members per ensemble of the cases that share a structure
+    (:func:`batches`; default: about even work per worker, at most :data:`MAX_BATCH`; 1:
+    every case alone)."""
+    if batch is not None and batch < 1:
+        raise ParameterError("--batch", "must be >= 1", batch)
+    if batch is not None and sweep.what != "run":
+        raise ParameterError("--batch", "applies only with --what run", batch)
     if scheduler is not None and workers is not None:
         raise ParameterError("--workers", "applies only to the local cluster (without "
                              "--scheduler)", workers)
@@ -441,10 +532,11 @@ def run_sweep(sweep: Sweep, out, *, scheduler: str | None = None, workers: int |
     start = time.perf_counter()
     with _Lock(writable_directory(out, "--out").resolve(), out):
         return _run_sweep(sweep, out, start, scheduler=scheduler, workers=workers,
-                          restart=restart, progress=progress)
+                          restart=restart, progress=progress, batch=batch)
 
 
-def _run_sweep(sweep, out, start, *, scheduler, workers, restart, progress) -> SweepResult:
+def _run_sweep(sweep, out, start, *, scheduler, workers, restart, progress,
+               batch) -> SweepResult:
     directory, finished = open_directory(sweep, out, restart=restart)
     base = sweep.base
     units = {v.key: sweepdata.key_unit(base, v.key) for v in sweep.varies}
@@ -458,14 +550,14 @@ def _run_sweep(sweep, out, start, *, scheduler, workers, restart, progress) -> S
         progress.start(len(todo), len(finished))
     ran = 0
     if todo:
-        tasks = [{"index": i, "text": base.text,
+        tasks = {i: {"index": i, "text": base.text,
                   "path": None if base.path is None else str(Path(base.path).resolve()),
                   "allow_code_outside": base._allow_code_outside,
                   "overrides": [*base.overrides, *sweep.overrides[i]],
                   "values": sweep.design.values(i),
                   "what": sweep.what, "param": sweep.param,
                   "directory": str(directory / sweepdata.CASES_DIR / str(i)),
-                  "digest": sweep.digest} for i in todo]
+                  "digest": sweep.digest} for i in todo}
         last_write = time.perf_counter()
         dirty = False
         try:
@@ -475,27 +567,39 @@ def _run_sweep(sweep, out, start, *, scheduler, workers, restart, progress) -> S
                 from distributed import as_completed
 
                 run_id = secrets.token_hex(4)  # two sweeps on one scheduler never share keys
-                futures = [client.submit(run_one, t, key=f"flexitube-case-{sweep.digest[:8]}-"
-                                         f"{run_id}-{t['index']}", pure=False, retries=0)
-                           for t in tasks]
-                index_of = {f.key: t["index"] for f, t in zip(futures, tasks, strict=True)}
+                n_workers = (workers or default_workers()) if scheduler is None else \
+                    len(client.scheduler_info().get("workers", {})) or 1
+                groups = batches(sweep, todo, n_workers, batch)
+                prefix = f"flexitube-case-{sweep.digest[:8]}-{run_id}"
+                futures = [client.submit(run_one, tasks[g[0]], key=f"{prefix}-{g[0]}",
+                                         pure=False, retries=0) if len(g) == 1 else
+                           client.submit(run_batch, [tasks[i] for i in g],
+                                         key=f"{prefix}-batch-{g[0]}", pure=False, retries=0)
+                           for g in groups]
+                indices_of = {f.key: g for f, g in zip(futures, groups, strict=True)}
                 for future in as_completed(futures):
-                    i = index_of[future.key]
+                    group = indices_of[future.key]
                     try:
-                        summary = future.result()
-                    except Exception as exc:  # noqa: BLE001  (a lost worker: this case fails)
-                        summary = {"index": i, "status": "failed", "kind": "failed",
-                                   "reason": one_line(f"{type(exc).__name__}: {exc}", 300),
-                                   "rerun": True, "digest": sweep.digest}
-                        case_dir = directory / sweepdata.CASES_DIR / str(i)
-                        case_dir.mkdir(parents=True, exist_ok=True)
-                        _atomic_json(case_dir / sweepdata.SUMMARY_FILE, summary)
+                        summaries = future.result()
+                        if len(group) == 1:
+                            summaries = [summaries]
+                    except Exception as exc:  # noqa: BLE001  (a lost worker: its cases fail)
+                        summaries = []
+                        for i in group:
+                            summary = {"index": i, "status": "failed", "kind": "failed",
+                                       "reason": one_line(f"{type(exc).__name__}: {exc}", 300),
+                                       "rerun": True, "digest": sweep.digest}
+                            case_dir = directory / sweepdata.CASES_DIR / str(i)
+                            case_dir.mkdir(parents=True, exist_ok=True)
+                            _atomic_json(case_dir / sweepdata.SUMMARY_FILE, summary)
+                            summaries.append(summary)
                     future.release()
-                    sweepdata.record(ds, i, summary)
-                    ran += 1
-                    dirty = True
-                    if progress is not None:
-                        progress.advance(summary)
+                    for i, summary in zip(group, summaries, strict=True):
+                        sweepdata.record(ds, i, summary)
+                        ran += 1
+                        dirty = True
+                        if progress is not None:
+                            progress.advance(summary)
                     if time.perf_counter() - last_write >= WRITE_INTERVAL:
                         sweepdata.write(ds, directory)
                         last_write, dirty = time.perf_counter(), False
