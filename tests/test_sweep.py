@@ -359,6 +359,29 @@ def test_a_run_sweep_equals_each_run_alone(tmp_path):
     assert ds["amplitude"].attrs["units"] == "m" and ds["wall_time"].attrs["units"] == "s"
 
 
+def test_a_batch_whose_ensemble_fails_runs_each_case_alone(base_file, tmp_path, monkeypatch):
+    import _fake_results as fake
+    from flexitube.case import build, runner
+    from flexitube.sweep.execute import run_batch
+
+    monkeypatch.setenv("FLEXITUBE_CACHE_DIR", "")  # in this process: JAX's config untouched
+    monkeypatch.setattr(runner, "default_engine",
+                        lambda case: fake.FakeEngine(t_end=case.run.duration))
+
+    def refused(cases):
+        raise ParameterError("systems", "must all have one structure")
+
+    monkeypatch.setattr(build, "ensemble_engines", refused)
+    tasks = [{"index": i, "text": BASE, "path": str(base_file), "allow_code_outside": False,
+              "overrides": [f"fluid.speed={u}"], "values": {"fluid.speed": u}, "what": "run",
+              "param": None, "directory": str(tmp_path / "cases" / str(i)), "digest": "d"}
+             for i, u in enumerate((4.0, 5.0))]
+    out = run_batch(tasks)
+    assert [s["index"] for s in out] == [0, 1]
+    assert all(s["status"] == "completed" and s["ensemble_size"] == 1 for s in out)
+    assert all((tmp_path / "cases" / str(i) / "results.nc").is_file() for i in (0, 1))
+
+
 def test_run_cases_are_batched_by_structure(tmp_path):
     # two grids: two groups, each one ensemble of its 2 cases on one worker; split evenly
     # on 2 workers; --batch 1 (and critical) runs every case alone
