@@ -383,15 +383,16 @@ def test_a_batch_whose_ensemble_fails_runs_each_case_alone(base_file, tmp_path, 
 
 
 def test_run_cases_are_batched_by_structure(tmp_path):
-    # two grids: two groups, each one ensemble of its 2 cases on one worker; split evenly
-    # on 2 workers; --batch 1 (and critical) runs every case alone
+    # two grids: two groups of 4, on 1 or 2 workers each one ensemble, on 4 workers split
+    # in two; --batch 1 (and critical) runs every case alone
     from flexitube.sweep.execute import batches
 
     base = Case.from_string(TINY)
     s = prepare(base, parse_varies(["discretisation.elements=[4, 5]",
                                     "fluid.speed=[1.0, 2.0, 3.0, 4.0]"]))
     assert sorted(batches(s, list(range(8)), 1, None)) == [[0, 1, 2, 3], [4, 5, 6, 7]]
-    assert sorted(batches(s, list(range(8)), 2, None)) == [[0, 1], [2, 3], [4, 5], [6, 7]]
+    assert sorted(batches(s, list(range(8)), 2, None)) == [[0, 1, 2, 3], [4, 5, 6, 7]]
+    assert sorted(batches(s, list(range(8)), 4, None)) == [[0, 1], [2, 3], [4, 5], [6, 7]]
     assert sorted(batches(s, [0, 2, 3, 5], 1, None)) == [[0, 2, 3], [5]]
     assert sorted(batches(s, list(range(8)), 1, 3)) == [[0, 1], [2, 3], [4, 5], [6, 7]]
     assert batches(s, list(range(8)), 1, 1) == [[i] for i in range(8)]

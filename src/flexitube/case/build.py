@@ -502,8 +502,9 @@ def ensemble_key(case: Case):
     that runs on its own: one with a custom cross-section law (its code is not run to
     group it), or whose flow area depends on the curvature (its run needs the
     well-posedness watch, which ensembles do not run). The key is the tube structure (the
-    pytree structure of the system: grid, topology, ends, which terms exist), the
-    integrator's settings, the save interval, the duration and the chunk size."""
+    pytree structure of the system and the shapes of its arrays: grid, topology, ends,
+    which terms exist), the integrator's settings, the save interval, the duration and the
+    chunk size."""
     import jax
 
     from flexitube.dynamics.simulate import _watch
@@ -513,7 +514,8 @@ def ensemble_key(case: Case):
     parts = _parts(case, state=False)
     if _watch(parts.sys):
         return None
-    return (str(jax.tree.structure(parts.sys)), repr(parts.integ), parts.save_every,
+    leaves = tuple((np.shape(x), str(np.asarray(x).dtype)) for x in jax.tree.leaves(parts.sys))
+    return (str(jax.tree.structure(parts.sys)), leaves, repr(parts.integ), parts.save_every,
             float(case.run.duration), int(case.output.chunk))
 
 

@@ -297,7 +297,8 @@ def batches(sweep: Sweep, todo: list[int], workers: int, batch: int | None) -> l
     """The unfinished cases ``todo`` of a ``--what run`` sweep split into the lists of cases
     that run as one task: cases of one ensemble key
     (:func:`flexitube.case.build.ensemble_key`) in ensembles of ``batch`` members (default:
-    the group shared evenly among ``workers``, at most :data:`MAX_BATCH`), the others alone;
+    the cases to run over the ``workers``, at most :data:`MAX_BATCH`; a group split into
+    batches of even sizes), the others alone;
     ``batch`` 1, or another analysis than run: every case alone. Fewer members where
     their saved frames would exceed :data:`ENSEMBLE_MEMORY`."""
     if sweep.what != "run" or batch == 1 or len(todo) < 2:
@@ -322,7 +323,7 @@ def batches(sweep: Sweep, todo: list[int], workers: int, batch: int | None) -> l
             room.setdefault(key, int(ENSEMBLE_MEMORY // max(results_size(case)[1], 1)))
     out = []
     for key, members in groups.items():
-        size = batch or min(MAX_BATCH, max(1, math.ceil(len(members) / max(workers, 1))))
+        size = batch or min(MAX_BATCH, math.ceil(len(todo) / max(workers, 1)))
         size = max(1, min(size, room[key]))
         n = math.ceil(len(members) / size)  # as even as the size allows
         out += [members[k * len(members) // n:(k + 1) * len(members) // n] for k in range(n)]
