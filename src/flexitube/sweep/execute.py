@@ -283,8 +283,8 @@ def run_batch(tasks: list[dict]) -> list[dict]:
             for t, e in zip(tasks, engines, strict=True)]
 
 
-#: most members of one ensemble (benchmarks/README.md: beyond a few members the vmapped
-#: loop of this machine gains little per member, beyond 16 it loses)
+#: most members of one ensemble (benchmarks/README.md: on the 2-core machine 16 members
+#: cost 9.2 runs, 64 members more than 64 runs)
 MAX_BATCH = 16
 
 #: most bytes of saved frames (estimated as for the disk space check,
