@@ -90,6 +90,20 @@ def test_beating_modes_are_irregular_not_decaying():
     assert s.kind == "oscillating" and "irregularly" in s.message
 
 
+def test_a_decayed_motion_with_a_fast_remainder_is_stable():
+    # a tube below its critical speed sampled at 50 Hz: the 1 mm start (2 Hz, decaying at
+    # 3 1/s) dies away and a 16 Hz remainder of 1e-7 m (3 states per period) is left; the
+    # motion is over, however poorly the frames resolve what is left of it
+    t = np.arange(0.0, 15.0, 0.02)
+    y = 1e-3 * np.exp(-3.0 * t) * np.sin(2 * np.pi * 2.0 * t) + 1e-7 * np.sin(
+        2 * np.pi * 16.0 * t)
+    s = analyse_motion(t, y)
+    assert s.kind == "stable" and s.message.startswith("stable: the motion decayed from")
+    assert s.amplitude == pytest.approx(1e-7, rel=0.2) and s.frequency is None
+    # without the decay the same remainder is unresolved, as below
+    assert analyse_motion(t, 1e-7 * np.sin(2 * np.pi * 16.0 * t)).kind == "unresolved"
+
+
 def test_motion_faster_than_the_frames_is_unresolved():
     # 45 Hz sampled at 100 Hz: 2.2 states per period, near the frames' Nyquist limit, where
     # a faster motion (55 Hz, 145 Hz, …) would look the same: no verdict on it

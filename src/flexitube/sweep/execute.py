@@ -478,7 +478,9 @@ class _Cluster:
         if self.address is None:
             self.cluster = LocalCluster(n_workers=self.workers or default_workers(),
                                         threads_per_worker=1, processes=True,
-                                        dashboard_address=None, silence_logs=logging.ERROR)
+                                        # ":0": any free port (None still binds 8787,
+                                        # and warns when another cluster holds it)
+                                        dashboard_address=":0", silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
         else:
             try:

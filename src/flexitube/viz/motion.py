@@ -38,6 +38,9 @@ import numpy as np
 #: fewer saved states per period than this and an oscillation is "unresolved": at the
 #: frames' Nyquist limit (2 per period) any faster motion aliases to it
 UNRESOLVED_FRAMES_PER_PERIOD = 4.0
+#: ... unless it is what is left of a motion that has decayed: a late amplitude below this
+#: fraction of the early one is "stable", whatever the frames resolve of the remainder
+DECAYED = 1e-2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -164,6 +167,16 @@ def analyse_motion(time, displacement, *, length: float = 1.0, node: int | None 
         if per_period < UNRESOLVED_FRAMES_PER_PERIOD:
             # the frames alias the motion: its frequency (and any growth) cannot be told
             amp = 0.5 * float(np.ptp(yh))
+            early = 0.5 * float(np.ptp(y[t <= t[0] + 0.25 * span]))
+            if amp < DECAYED * early:
+                # a tube below its critical speed: the start's motion has died away and
+                # only a small, fast remainder is left
+                w = (float(th[0]), float(t[-1]))
+                return MotionSummary(
+                    "stable", None, amp, None, float(np.linalg.norm(d[half].mean(axis=0))),
+                    node, f"stable: the motion decayed from {_fmt(early)} m to {_fmt(amp)} m "
+                    f"over t = {_fmt(w[0])} to {_fmt(w[1])} s (the remainder, near "
+                    f"{_fmt(freq)} Hz, is faster than the saved states resolve)", w)
             return MotionSummary(
                 "unresolved", freq, amp, None, float(np.linalg.norm(d[half].mean(axis=0))),
                 node, f"unresolved: the saved states oscillate at {_fmt(freq)} Hz, only "
