@@ -23,6 +23,14 @@ RESULTS = ROOT / "results" / "gallery"
 ORDER = ("garden_hose_flutter", "collapsing_hose", "hanging_hose", "pinned_pipe_divergence",
          "steel_pipe", "ring_with_flow", "travelling_wave")
 
+#: the parameter study at the end of the page (run by hand: minutes on two cores; the
+#: figure is committed in docs/figures/)
+BIFURCATION_COMMAND = (
+    "flexitube sweep examples/garden_hose_flutter.toml --vary fluid.speed=3.5:8.5:11 "
+    "--set output.vtk=false --what run --out results/hose-bifurcation && "
+    "flexitube plot results/hose-bifurcation --reference 4.13 "
+    "--out docs/figures/sweep-hose-bifurcation.png")
+
 #: the second figure that tells each story best (the first is always the snapshots)
 SECOND_FIGURE = {"travelling_wave": "spacetime", "ring_with_flow": "energy"}
 
@@ -102,6 +110,12 @@ def page(entries: list[dict], fast: bool) -> str:
         lines += [f"**Summary:** {e['summary']}", ""]
         for label, pic in e["pictures"].items():
             lines.append(f"![{label}]({pic.name}){{ width=\"32%\" }}")
+    lines += ["", "## Parameter study: the garden hose's bifurcation diagram", "",
+              "The flagship hose swept over its flow speed, 11 runs of 15 s from 0.85 to 2.06 "
+              "times its critical speed U_cr = 4.13 m/s (`flexitube critical`), on a local "
+              "Dask cluster; see [Parameter studies](../user/sweeps.md):", "",
+              "```bash", BIFURCATION_COMMAND, "```", "",
+              "![bifurcation diagram](../figures/sweep-hose-bifurcation.png)"]
     return "\n".join(lines) + "\n"
 
 

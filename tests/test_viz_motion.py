@@ -100,6 +100,10 @@ def test_a_decayed_motion_with_a_fast_remainder_is_stable():
     s = analyse_motion(t, y)
     assert s.kind == "stable" and s.message.startswith("stable: the motion decayed from")
     assert s.amplitude == pytest.approx(1e-7, rel=0.2) and s.frequency is None
+    # the remainder in another direction than the start's motion (the flagship hose's)
+    d = np.stack([y - 1e-7 * np.sin(2 * np.pi * 16.0 * t),
+                  1e-7 * np.sin(2 * np.pi * 16.0 * t)], axis=1)
+    assert analyse_motion(t, d).kind == "stable"
     # without the decay the same remainder is unresolved, as below
     assert analyse_motion(t, 1e-7 * np.sin(2 * np.pi * 16.0 * t)).kind == "unresolved"
 

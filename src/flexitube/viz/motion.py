@@ -167,7 +167,8 @@ def analyse_motion(time, displacement, *, length: float = 1.0, node: int | None 
         if per_period < UNRESOLVED_FRAMES_PER_PERIOD:
             # the frames alias the motion: its frequency (and any growth) cannot be told
             amp = 0.5 * float(np.ptp(yh))
-            early = 0.5 * float(np.ptp(y[t <= t[0] + 0.25 * span]))
+            # the start's motion in any direction (the remainder may move in another)
+            early = 0.5 * float(np.max(np.ptp(d[t <= t[0] + 0.25 * span], axis=0)))
             if amp < DECAYED * early:
                 # a tube below its critical speed: the start's motion has died away and
                 # only a small, fast remainder is left
