@@ -45,8 +45,8 @@ def one_case(duration: float) -> tuple[float, float]:
     return times[0], times[1]
 
 
-def sweep(cases: int, duration: float, workers: int) -> float:
-    """Wall time (s) of the sweep in a fresh process."""
+def sweep(cases: int, duration: float, workers: int, batch: int | None) -> float:
+    """Wall time (s) of the sweep in a fresh process (``batch``: its --batch)."""
     exe = Path(sys.executable).with_name("flexitube")
     env = {**os.environ, "FLEXITUBE_CACHE_DIR": ""}
     with tempfile.TemporaryDirectory() as tmp:
@@ -54,7 +54,9 @@ def sweep(cases: int, duration: float, workers: int) -> float:
         subprocess.run([str(exe), "sweep", str(CASE), "--vary", f"fluid.speed=4:8:{cases}",
                         "--set", f"run.duration={duration}", "--set", "output.vtk=false",
                         "--what", "run", "--workers", str(workers), "--out",
-                        str(Path(tmp) / "sweep"), "-q"], check=True, env=env)
+                        str(Path(tmp) / "sweep"), "-q",
+                        *([] if batch is None else ["--batch", str(batch)])],
+                       check=True, env=env)
         return time.perf_counter() - start
 
 
@@ -63,14 +65,17 @@ def main() -> None:
     p.add_argument("--cases", type=int, default=25)
     p.add_argument("--duration", type=float, default=5.0)
     p.add_argument("--workers", type=int, default=2)
+    p.add_argument("--batch", type=int, nargs="*", default=[0],
+                   help="sweeps to time by their --batch (0: the default batching)")
     a = p.parse_args()
     first, one = one_case(a.duration)
     print(f"one case: first run {first:.1f} s (with its compile), second {one:.1f} s")
-    total = sweep(a.cases, a.duration, a.workers)
     ideal = a.cases * one / a.workers
-    print(f"sweep of {a.cases} cases on {a.workers} workers: {total:.1f} s; "
-          f"{a.cases} × one / {a.workers} = {ideal:.1f} s; ratio {total / ideal:.2f} "
-          "(target ≤ 1.3)")
+    for batch in a.batch:
+        total = sweep(a.cases, a.duration, a.workers, batch or None)
+        print(f"sweep of {a.cases} cases on {a.workers} workers, --batch "
+              f"{batch or 'default'}: {total:.1f} s; {a.cases} × one / {a.workers} = "
+              f"{ideal:.1f} s; ratio {total / ideal:.2f} (target ≤ 1.3)")
 
 
 if __name__ == "__main__":
