@@ -54,8 +54,8 @@ def plot(
 ) -> None:
     """Plot a run: tip motion, energy budget, space–time map or snapshots of the tube.
 
-    On a sweep directory (flexitube sweep), the study: quantities against the swept key,
-    or maps over two keys (--what: one quantity of sweep.nc)."""
+    On a sweep directory: its quantities against the swept keys (--what: one of them).
+    """
     from flexitube.io.netcdf import drawable, load
     from flexitube.sweep.dataset import is_sweep
     from flexitube.viz.plots import KINDS, check_frame, save_figure
