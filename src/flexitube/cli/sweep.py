@@ -13,7 +13,7 @@ from typing import Annotated
 
 import typer
 
-from flexitube.cli.simulation import ALLOW_CODE_HELP, CASE_HELP
+from flexitube.cli.simulation import ALLOW_CODE_HELP, CASE_HELP, SetOption, load_case
 from flexitube.errors import ParameterError
 
 VARY_HELP = ("KEY=SPEC, repeatable: a range LOW:HIGH:N (N points, ends included), a TOML list "
@@ -26,9 +26,7 @@ def sweep(
     vary: Annotated[list[str], typer.Option("--vary", metavar="<KEY=SPEC>", help=VARY_HELP)],
     out: Annotated[str, typer.Option("--out", "-o", metavar="<path>",
                                      help="Sweep directory (sweep.nc, cases/<index>/).")],
-    set_: Annotated[list[str] | None, typer.Option(
-        "--set", metavar="<KEY=VALUE>", help="Change a key of the case file for every case, "
-        "repeatable (e.g. --set discretisation.elements=16).")] = None,
+    set_: SetOption = None,
     what: Annotated[str, typer.Option("--what", "-w",
                                       help="Analysis of each case: run, modes or critical.")
                     ] = "run",
@@ -63,7 +61,6 @@ def sweep(
     from rich.console import Console
     from rich.markup import escape
 
-    from flexitube.case import Case
     from flexitube.sweep import parse_varies, prepare, run_sweep
     from flexitube.sweep.progress import SweepProgress
 
@@ -73,7 +70,7 @@ def sweep(
         raise ParameterError("--scheduler", "must be an address such as tcp://HOST:PORT",
                              scheduler)
     varies = parse_varies(vary)
-    base = Case.from_toml(case, allow_code_outside=allow_code_outside).with_overrides(set_ or [])
+    base = load_case(case, allow_code_outside=allow_code_outside, overrides=set_)
     s = prepare(base, varies, what, samples=samples, seed=seed, param=param)
     from flexitube.sweep.dataset import STORES
 
